@@ -19,6 +19,7 @@ import time
 import warp as wp
 
 import mps_warp
+import mps_warp.pressure
 from mps_warp.case import load_case, parse_case
 from mps_warp.solver import Solver, StageTimer
 
@@ -48,6 +49,25 @@ GROUPS = {  # stage -> column of the table
     "pressure_solve": "CG",
 }
 COLUMNS = ["neighbours", "density+surface", "PPE assembly", "CG", "rest"]
+# Memory-bandwidth floor (bench/NOTES.md): streaming-read bandwidth assumed for an H100 (HBM3).
+BANDWIDTH = {"H100": 3.0e12, "H200": 4.3e12}
+NEIGHBOUR_PASSES = 8  # list build + density, surface, divergence, viscosity, assembly, gradient (and one spare)
+
+
+def floor_ms(solver, iterations: float, name: str) -> float | None:
+    """Bytes a step must move at least, over the card's bandwidth: per CG iteration the matvec (int32 index +
+    weight per unknown neighbour, gathered x, diag, output), three dot products and the vector updates; per
+    step the neighbour passes (int32 index per entry, positions gathered from cache)."""
+    bandwidth = next((b for card, b in BANDWIDTH.items() if card in name), None)
+    if bandwidth is None:
+        return None
+    n = solver.state.count
+    w = 8 if solver.pressure.dtype == wp.float64 else 4
+    k_ppe = float(solver.pressure.row_count.numpy().mean())
+    k_list = float(solver.nlist.count.numpy().mean())
+    per_iteration = n * (k_ppe * (4 + w) + 3 * w) + 3 * 2 * w * n + 12 * w * n
+    per_step = NEIGHBOUR_PASSES * n * (4 * k_list + 16)
+    return (iterations * per_iteration + per_step) / bandwidth * 1e3
 
 
 def tank_case(fluid_particles: int):
@@ -74,7 +94,7 @@ def measure(case, device, steps: int, warmup: int):
     split = {c: 0.0 for c in COLUMNS}
     for name, seconds in s.timer.seconds.items():
         split[GROUPS.get(name, "rest")] += seconds / steps
-    return s.particles.count, total, split, iterations / steps
+    return s, total, split, iterations / steps
 
 
 def main(argv=None):
@@ -86,18 +106,26 @@ def main(argv=None):
     p.add_argument("--steps", type=int, default=100)
     p.add_argument("--warmup", type=int, default=20)
     p.add_argument("--table", default=None, help="append the rows to this Markdown table")
+    p.add_argument("--no-capture", action="store_true", help="run the CUDA solve without graph capture")
     args = p.parse_args(argv)
+    if args.no_capture:
+        mps_warp.pressure.CAPTURE_SOLVE = False
     device = wp.get_device(args.device)
     name = device.name if device.is_cuda else "CPU (1 thread)"
     long_run = ["time.end=1e6"]  # never reach the end time while timing
     cases = [load_case(args.case, args.overrides + long_run)] if args.case else [tank_case(int(n)) for n in args.sizes.split(",")]
     rows = []
     for case in cases:
-        count, total, split, its = measure(case, device, args.steps, args.warmup)
+        solver, total, split, its = measure(case, device, args.steps, args.warmup)
+        count = solver.particles.count
         label = case.case.name
+        if device.is_cuda:
+            label += " (captured solve)" if mps_warp.pressure.CAPTURE_SOLVE else " (no capture)"
+        floor = floor_ms(solver, its, name)
+        ratio = "n/a" if floor is None else f"{total * 1e3 / floor:.1f}"
         row = (f"| {datetime.date.today()} | {name} | warp {wp.config.version} | {label} | {count:,} | {args.steps} | "
                f"{total * 1e3:.3f} | " + " | ".join(f"{split[c] * 1e3:.3f}" for c in COLUMNS) +
-               f" | {its:.1f} | {count / total:,.0f} |")
+               f" | {its:.1f} | {count / total:,.0f} | {ratio} |")
         print(row, flush=True)
         rows.append(row)
     if args.table:

@@ -2,6 +2,12 @@
 
 Scalars live on the device so that the iteration needs no host synchronisation:
 `dots` holds the reductions and `flags` the loop state, indexed by the constants below.
+
+Dot products are our own (`dot_partials`, `sum_partials`): they allocate nothing, so the whole solve can be
+captured in a CUDA graph (wp.utils.array_inner allocates, which a conditional graph body refuses), and they
+sum in a fixed order, so a solve is deterministic run to run. Thread t of the first pass sums the products
+t, t + P, t + 2P, ... (consecutive threads read consecutive addresses); later passes fold the P partial sums
+the same way down to one value. One pass can compute two dot products a.b and a.c that share a.
 """
 
 from typing import Any
@@ -13,7 +19,7 @@ wp.set_module_options({"enable_backward": False})
 # dots[...]
 BB = wp.constant(0)  # b.b
 RZ = wp.constant(1)  # r.z of the current iteration
-RZ_NEW = wp.constant(2)  # r.z after the update
+RZ_NEW = wp.constant(2)  # r.z after the update; RR must follow it (one fused pass computes both)
 RR = wp.constant(3)  # r.r (recursive inside the loop, true after a restart)
 PAP = wp.constant(4)  # p.Ap
 N_DOTS = 5
@@ -24,6 +30,49 @@ INNER = wp.constant(1)  # 1 while the recursive residual is above tolerance and 
 ITERATIONS = wp.constant(2)
 ZERO_RHS = wp.constant(3)  # b == 0: the solution is zero
 N_FLAGS = 4
+
+
+@wp.kernel
+def dot_partials(
+    a: wp.array(dtype=Any),
+    b: wp.array(dtype=Any),
+    c: wp.array(dtype=Any),
+    pairs: int,
+    stride: int,
+    out: wp.array(dtype=Any),
+    offset: int,
+):
+    """Thread t: out[offset + t] = sum_k a[k] b[k] and (pairs == 2) out[offset + stride + t] = sum_k a[k] c[k]
+    over k = t, t + stride, t + 2 stride, ..."""
+    t = wp.tid()
+    n = a.shape[0]
+    ab = out.dtype(0.0)
+    ac = out.dtype(0.0)
+    k = t
+    while k < n:
+        ak = a[k]
+        ab += ak * b[k]
+        if pairs == 2:
+            ac += ak * c[k]
+        k += stride
+    out[offset + t] = ab
+    if pairs == 2:
+        out[offset + stride + t] = ac
+
+
+@wp.kernel
+def sum_partials(
+    src: wp.array(dtype=Any), length: int, stride: int, out: wp.array(dtype=Any), offset: int
+):
+    """Thread (row, t) with t < stride: out[offset + row stride + t] = sum of src[row length + t + m stride]
+    over m, for the rows of `length` partial sums laid end to end in src."""
+    row, t = wp.tid()
+    s = out.dtype(0.0)
+    k = t
+    while k < length:
+        s += src[row * length + k]
+        k += stride
+    out[offset + row * stride + t] = s
 
 
 @wp.kernel

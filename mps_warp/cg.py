@@ -2,7 +2,8 @@
 
 Why not `warp.optim.linear.cg`: on the CPU its tiled dot product costs 5.8 ms per iteration at 2,025
 unknowns and 47 ms at 19,881 (measured here, warp 1.19.0, 2-core CPU), against 0.01 / 0.07 ms for
-`wp.utils.array_inner`; our CG spends most of its time in the matvec instead (bench/NOTES.md).
+`wp.utils.array_inner`; our CG spends most of its time in the matvec instead (bench/NOTES.md). Our dot
+product (`Dot`) allocates nothing, unlike `wp.utils.array_inner` on CUDA, so the solve can be captured.
 
 The operator is any object with `matvec(x, y, z, alpha, beta)` computing `z = alpha A x + beta y` and a
 `diag` array (the Jacobi preconditioner). Convergence is judged on the *true* residual: when the
@@ -21,6 +22,49 @@ import warp as wp
 from .kernels import linalg as lk
 
 
+# Launch policy of the dot product: the first pass's width on CUDA (enough threads to stream the vectors
+# at full bandwidth), and the fold of each later pass. The CPU runs kernels on one thread: one pass, width 1.
+FIRST_WIDTH_CUDA = 4096
+ELEMENTS_PER_THREAD = 16
+FOLD = 64
+
+
+def reduction_widths(count: int, device) -> list[int]:
+    """Thread counts of the passes of a dot product over `count` elements; the last is 1."""
+    if not wp.get_device(device).is_cuda:
+        return [1]
+    widths = [max(1, min(FIRST_WIDTH_CUDA, -(-count // ELEMENTS_PER_THREAD)))]
+    while widths[-1] > 1:
+        widths.append(-(-widths[-1] // FOLD))
+    return widths
+
+
+class Dot:
+    """Deterministic dot products into slots of a device array, allocation-free (capturable)."""
+
+    def __init__(self, count: int, dtype, device, widths: list[int] | None = None):
+        self.device = device
+        self.widths = reduction_widths(count, device) if widths is None else list(widths)
+        if self.widths[-1] != 1 or any(w < 1 for w in self.widths):
+            raise ValueError(f"dot-product pass widths must be positive and end with 1, got {self.widths}")
+        size = 2 * self.widths[0]
+        self.scratch = (wp.zeros(size, dtype=dtype, device=device), wp.zeros(size, dtype=dtype, device=device))
+
+    def __call__(self, a: wp.array, b: wp.array, out: wp.array, slot: int, c: wp.array | None = None) -> None:
+        """out[slot] = a.b and, if c is given, out[slot + 1] = a.c."""
+        pairs = 1 if c is None else 2
+        widths = self.widths
+        first_out, first_offset = (out, slot) if len(widths) == 1 else (self.scratch[0], 0)
+        wp.launch(lk.dot_partials, dim=widths[0], device=self.device,
+                  inputs=[a, b, b if c is None else c, pairs, widths[0], first_out, first_offset])
+        for level in range(1, len(widths)):
+            src = self.scratch[(level - 1) % 2]
+            last = level == len(widths) - 1
+            dst, offset = (out, slot) if last else (self.scratch[level % 2], 0)
+            wp.launch(lk.sum_partials, dim=(pairs, widths[level]), device=self.device,
+                      inputs=[src, widths[level - 1], widths[level], dst, offset])
+
+
 @dataclass
 class SolveResult:
     iterations: int
@@ -37,12 +81,10 @@ class ConjugateGradient:
         self.r, self.z, self.p, self.ap = (wp.zeros(count, dtype=dtype, device=device) for _ in range(4))
         self.dots = wp.zeros(lk.N_DOTS, dtype=dtype, device=device)
         self.flags = wp.zeros(lk.N_FLAGS, dtype=wp.int32, device=device)
+        self.dot = Dot(count, dtype, device)
         self._tol2 = dtype(self.tolerance**2)
         self._one = dtype(1.0)
         self._zero = dtype(0.0)
-
-    def _dot(self, a: wp.array, b: wp.array, slot: int) -> None:
-        wp.utils.array_inner(a, b, out=self.dots[slot : slot + 1])
 
     def _launch(self, kernel, inputs, dim=None) -> None:
         wp.launch(kernel, dim=self.r.shape[0] if dim is None else dim, inputs=inputs, device=self.device)
@@ -50,7 +92,7 @@ class ConjugateGradient:
     def solve(self, operator, b: wp.array, x: wp.array) -> None:
         """Solve A x = b in place, from the initial guess in x. Results stay on the device (see `result`)."""
         self._operator, self._b, self._x = operator, b, x
-        self._dot(b, b, lk.BB)
+        self.dot(b, b, self.dots, lk.BB)
         self._launch(lk.begin, [self.flags], dim=1)
         wp.capture_while(self.flags[lk.OUTER : lk.OUTER + 1], self._restart_and_iterate)
         self._launch(lk.zero_if_flagged, [self.flags, x])
@@ -59,18 +101,16 @@ class ConjugateGradient:
         A, b, x = self._operator, self._b, self._x
         A.matvec(x, b, self.r, alpha=-self._one, beta=self._one)  # r = b - A x
         self._launch(lk.jacobi_restart, [self.r, A.diag, self.z, self.p])
-        self._dot(self.r, self.z, lk.RZ_NEW)
-        self._dot(self.r, self.r, lk.RR)
+        self.dot(self.r, self.z, self.dots, lk.RZ_NEW, c=self.r)  # r.z and r.r
         self._launch(lk.check_true_residual, [self.dots, self.flags, self._tol2, self.max_iterations], dim=1)
         wp.capture_while(self.flags[lk.INNER : lk.INNER + 1], self._iterate)
 
     def _iterate(self) -> None:
         A = self._operator
         A.matvec(self.p, self.ap, self.ap, alpha=self._one, beta=self._zero)
-        self._dot(self.p, self.ap, lk.PAP)
+        self.dot(self.p, self.ap, self.dots, lk.PAP)
         self._launch(lk.update_solution, [self.dots, self.p, self.ap, A.diag, self._x, self.r, self.z])
-        self._dot(self.r, self.z, lk.RZ_NEW)
-        self._dot(self.r, self.r, lk.RR)
+        self.dot(self.r, self.z, self.dots, lk.RZ_NEW, c=self.r)  # r.z and r.r
         self._launch(lk.update_direction, [self.dots, self.z, self.p])
         self._launch(lk.advance, [self.dots, self.flags, self._tol2, self.max_iterations], dim=1)
 

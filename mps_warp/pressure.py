@@ -14,10 +14,11 @@ from .lattice import LatticeConstants
 from .neighbours import NeighbourList, column_array
 from .state import ParticleState
 
-# Launch policy. Capturing the solve in a CUDA graph is off: wp.utils.array_inner allocates on CUDA, which a
-# conditional graph body refuses ("unsupported operation (memory allocation)", measured on an H100 with warp
-# 1.19.0). Turning it on needs a dot product that allocates nothing (issue 5).
-CAPTURE_SOLVE = False
+# Launch policy: on CUDA the whole solve is captured in a graph (its two loops become conditional nodes). It
+# needs the allocation-free dot product of mps_warp/cg.py: wp.utils.array_inner allocates on CUDA, which a
+# conditional graph body refuses ("unsupported operation (memory allocation)", H100, warp 1.19.0).
+# Benchmarks switch it off to compare (bench/bench_step.py --no-capture).
+CAPTURE_SOLVE = True
 PRECISIONS = {"float64": wp.float64, "float32": wp.float32}
 SOURCES = {"mixed": pk.SOURCE_MIXED, "density": pk.SOURCE_DENSITY}
 
@@ -72,7 +73,7 @@ class PressureSolver:
         nodes, so no host synchronisation) and replayed; it is captured again when an array it uses is
         reallocated. On the CPU the same calls run directly."""
         if CAPTURE_SOLVE and self.device.is_cuda and wp.is_conditional_graph_supported():
-            key = (state.x.ptr, self.coef.ptr, self.row.ptr)
+            key = tuple(a.ptr for a in (state.kind, state.surface, state.p, state.parent, self.coef, self.row))
             if self._graph is None or self._graph_key != key:
                 with wp.ScopedCapture(device=self.device) as capture:
                     self._solve(state)

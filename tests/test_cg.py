@@ -97,3 +97,46 @@ def test_cg_reports_non_convergence(device):
     cg.solve(CSROperator(A, device, wp.float64), wp.array(b, dtype=wp.float64, device=device), x)
     r = cg.result()
     assert not r.converged and r.iterations == 5 and r.residual > 1e-12
+
+
+@pytest.mark.parametrize("count", [1, 7, 1000, 20001])
+@pytest.mark.parametrize("widths", [None, [1], [64, 1], [300, 5, 1], [4096, 64, 1]])
+def test_dot_matches_numpy(device, count, widths):
+    """Every pass layout (the CUDA policy included, run here on any device) gives a.b and a.c."""
+    from mps_warp.cg import Dot
+
+    rng = np.random.default_rng(count)
+    a, b, c = (rng.normal(size=count) for _ in range(3))
+    dot = Dot(count, wp.float64, device, widths=widths)
+    out = wp.zeros(5, dtype=wp.float64, device=device)
+    A, B, C = (wp.array(v, dtype=wp.float64, device=device) for v in (a, b, c))
+    dot(A, B, out, 1)
+    dot(A, B, out, 3, c=C)
+    got = out.numpy()
+    assert got[1] == pytest.approx(a @ b, rel=1e-12, abs=1e-12)
+    assert got[3] == pytest.approx(a @ b, rel=1e-12, abs=1e-12)
+    assert got[4] == pytest.approx(a @ c, rel=1e-12, abs=1e-12)
+    assert got[0] == 0.0 and got[2] == 0.0  # nothing written outside the slots
+    dot(A, B, out, 1)
+    assert out.numpy()[1] == got[1]  # fixed summation order: bit for bit
+
+
+def test_cg_captured_matches_direct(device):
+    """On CUDA the whole solve (both loops) is captured in a graph; its answer is the direct solve's, bit for bit."""
+    if not wp.get_device(device).is_cuda or not wp.is_conditional_graph_supported():
+        pytest.skip("graph capture with conditional nodes needs CUDA")
+    A = laplacian_2d(24)
+    b = wp.array(np.random.default_rng(3).normal(size=A.shape[0]), dtype=wp.float64, device=device)
+    op = CSROperator(A, device, wp.float64)
+    cg = ConjugateGradient(A.shape[0], wp.float64, device, 1e-10, 2000)
+    x_direct = wp.zeros(A.shape[0], dtype=wp.float64, device=device)
+    cg.solve(op, b, x_direct)
+    direct = cg.result()
+    x = wp.zeros(A.shape[0], dtype=wp.float64, device=device)
+    with wp.ScopedCapture(device=device) as capture:
+        cg.solve(op, b, x)
+    x.zero_()
+    wp.capture_launch(capture.graph)
+    captured = cg.result()
+    assert captured.iterations == direct.iterations and captured.converged
+    np.testing.assert_array_equal(x.numpy(), x_direct.numpy())
