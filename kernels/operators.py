@@ -62,6 +62,7 @@ def velocity_divergence(
 
 GRADIENT_SYMMETRIC = wp.constant(0)  # eq. (5): (P_j + P_i), conserves momentum
 GRADIENT_MINIMUM = wp.constant(1)  # Koshizuka & Oka (1996): (P_j - min P), first-order consistent
+GRADIENT_SYMMETRIC_RELATIVE = wp.constant(2)  # (P_j + P_i - 2 min P): eq. (5) relative to the local minimum
 
 
 @wp.kernel
@@ -81,6 +82,7 @@ def pressure_gradient(
 ):
     """<grad P>_i = D/n0 sum (P_j + P_ref) r_ij/|r_ij|^2 W, coefficient = D/n0, fluid rows only.
     Symmetric form, eq. (5): P_ref = P_i. Minimum form: P_ref = -min(P_i, P_j over the neighbours within re).
+    Symmetric-relative form: P_ref = P_i - 2 min(...), eq. (5) applied to P - min P, zero for a constant field.
     corrected = 1: D/n0 is replaced by the inverse of C = sum r_ij r_ij^T / |r_ij|^2 W (first-order correction,
     exact for linear fields in any neighbourhood that spans the plane; D/n0 kept where C is near singular).
     Dummy particles enter with their copied pressure when dummies_have_pressure is 1, else they are skipped."""
@@ -90,13 +92,15 @@ def pressure_gradient(
         return
     xi = x[i]
     p_ref = p[i]
-    if form == GRADIENT_MINIMUM:
+    if form != GRADIENT_SYMMETRIC:
         p_min = p[i]
         for m in range(count[i]):
             j = neighbours[m, i]
             if (kind[j] != DUMMY or dummies_have_pressure == 1) and wp.length(x[j] - xi) < re:
                 p_min = wp.min(p_min, p[j])
         p_ref = -p_min
+        if form == GRADIENT_SYMMETRIC_RELATIVE:
+            p_ref = p[i] - 2.0 * p_min
     s = wp.vec3(0.0)
     c = wp.mat33(0.0)
     for m in range(count[i]):

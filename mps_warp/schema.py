@@ -68,8 +68,10 @@ SECTIONS: dict[str, tuple[str, list[Key]]] = {
         _k("weight", "str", "non_singular", "Weight function: eq. (4) 'non_singular' (the paper's) or eq. (3) "
            "'original' (singular at r = 0, distances floored at 1e-3 re).", choices=("non_singular", "original")),
         _k("gradient", "str", "symmetric", "Pressure gradient: eq. (5) 'symmetric' (P_j + P_i), the paper's, "
-           "conserves momentum; 'minimum' (P_j - min P, Koshizuka & Oka 1996), first-order consistent.",
-           choices=("symmetric", "minimum")),
+           "conserves momentum; 'minimum' (P_j - min P, Koshizuka & Oka 1996), first-order consistent; "
+           "'symmetric_relative' (P_j + P_i - 2 min P), eq. (5) applied to P - min P, zero for a uniform pressure "
+           "(stable in deep water, docs/numerics.md).",
+           choices=("symmetric", "minimum", "symmetric_relative")),
         _k("gradient_correction", "bool", False, "Replace D/n0 in the gradient by the inverse of the first-order "
            "correction matrix sum r r^T W / r^2 (exact for linear pressure fields near walls and the surface).", ""),
         _k("re_density", "float", 2.1, "Radius of the number density, gradient, divergence and surface "

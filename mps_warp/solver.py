@@ -47,7 +47,8 @@ LAST_GOOD_FIELDS = ("x", "v", "p", "n", "surface")
 GAUGE_HALF_WIDTH = 1.0
 GAUGE_MIN_DENSITY = 0.5
 WEIGHT_KINDS = {"non_singular": 0, "original": 1}
-GRADIENTS = {"symmetric": ok.GRADIENT_SYMMETRIC, "minimum": ok.GRADIENT_MINIMUM}
+GRADIENTS = {"symmetric": ok.GRADIENT_SYMMETRIC, "minimum": ok.GRADIENT_MINIMUM,
+             "symmetric_relative": ok.GRADIENT_SYMMETRIC_RELATIVE}
 SURFACE_METHODS = {"density": sk.SURFACE_BY_DENSITY, "asymmetry": sk.SURFACE_BY_ASYMMETRY}
 
 
