@@ -109,6 +109,28 @@ def update_solution(
 
 
 @wp.kernel
+def copy(src: wp.array(dtype=Any), dst: wp.array(dtype=Any)):
+    """dst = src (p = z after a restart with a general preconditioner)."""
+    i = wp.tid()
+    dst[i] = src[i]
+
+
+@wp.kernel
+def update_solution_residual(
+    dots: wp.array(dtype=Any), p: wp.array(dtype=Any), ap: wp.array(dtype=Any), x: wp.array(dtype=Any),
+    r: wp.array(dtype=Any),
+):
+    """alpha = r.z / p.Ap; x += alpha p; r -= alpha Ap (z = M r follows, from a preconditioner object)."""
+    i = wp.tid()
+    pap = dots[PAP]
+    alpha = dots.dtype(0.0)
+    if pap != dots.dtype(0.0):
+        alpha = dots[RZ] / pap
+    x[i] = x[i] + alpha * p[i]
+    r[i] = r[i] - alpha * ap[i]
+
+
+@wp.kernel
 def update_direction(dots: wp.array(dtype=Any), z: wp.array(dtype=Any), p: wp.array(dtype=Any)):
     """beta = r.z(new) / r.z(old); p = z + beta p."""
     i = wp.tid()

@@ -1,4 +1,4 @@
-"""Jacobi-preconditioned conjugate gradients, matrix-free, with its loop state on the device.
+"""Preconditioned conjugate gradients (Jacobi by default), matrix-free, with its loop state on the device.
 
 Why not `warp.optim.linear.cg`: on the CPU its tiled dot product costs 5.8 ms per iteration at 2,025
 unknowns and 47 ms at 19,881 (measured here, warp 1.19.0, 2-core CPU), against 0.01 / 0.07 ms for
@@ -6,7 +6,9 @@ unknowns and 47 ms at 19,881 (measured here, warp 1.19.0, 2-core CPU), against 0
 product (`Dot`) allocates nothing, unlike `wp.utils.array_inner` on CUDA, so the solve can be captured.
 
 The operator is any object with `matvec(x, y, z, alpha, beta)` computing `z = alpha A x + beta y` and a
-`diag` array (the Jacobi preconditioner). Convergence is judged on the *true* residual: when the
+`diag` array. The preconditioner is Jacobi (z = D^-1 r, fused into the update kernels) unless `solve` is given
+an object with `apply(r, z)` computing z = M r for a fixed symmetric positive definite M (mps_warp/multigrid.py);
+`apply` must allocate nothing for the solve to be capturable. Convergence is judged on the *true* residual: when the
 recursive residual says converged, r = b - A x is recomputed and the iteration restarts if it is still
 above tolerance. Both loops are `wp.capture_while` loops, so on CUDA the solve can be captured in a graph
 with no host synchronisation; on the CPU the same code reads the condition from memory.
@@ -89,9 +91,10 @@ class ConjugateGradient:
     def _launch(self, kernel, inputs, dim=None) -> None:
         wp.launch(kernel, dim=self.r.shape[0] if dim is None else dim, inputs=inputs, device=self.device)
 
-    def solve(self, operator, b: wp.array, x: wp.array) -> None:
-        """Solve A x = b in place, from the initial guess in x. Results stay on the device (see `result`)."""
-        self._operator, self._b, self._x = operator, b, x
+    def solve(self, operator, b: wp.array, x: wp.array, preconditioner=None) -> None:
+        """Solve A x = b in place, from the initial guess in x. Results stay on the device (see `result`).
+        preconditioner: None for Jacobi (fused), or an object with `apply(r, z)`."""
+        self._operator, self._b, self._x, self._m = operator, b, x, preconditioner
         self.dot(b, b, self.dots, lk.BB)
         self._launch(lk.begin, [self.flags], dim=1)
         wp.capture_while(self.flags[lk.OUTER : lk.OUTER + 1], self._restart_and_iterate)
@@ -100,7 +103,11 @@ class ConjugateGradient:
     def _restart_and_iterate(self) -> None:
         A, b, x = self._operator, self._b, self._x
         A.matvec(x, b, self.r, alpha=-self._one, beta=self._one)  # r = b - A x
-        self._launch(lk.jacobi_restart, [self.r, A.diag, self.z, self.p])
+        if self._m is None:
+            self._launch(lk.jacobi_restart, [self.r, A.diag, self.z, self.p])
+        else:
+            self._m.apply(self.r, self.z)
+            self._launch(lk.copy, [self.z, self.p])
         self.dot(self.r, self.z, self.dots, lk.RZ_NEW, c=self.r)  # r.z and r.r
         self._launch(lk.check_true_residual, [self.dots, self.flags, self._tol2, self.max_iterations], dim=1)
         wp.capture_while(self.flags[lk.INNER : lk.INNER + 1], self._iterate)
@@ -109,7 +116,11 @@ class ConjugateGradient:
         A = self._operator
         A.matvec(self.p, self.ap, self.ap, alpha=self._one, beta=self._zero)
         self.dot(self.p, self.ap, self.dots, lk.PAP)
-        self._launch(lk.update_solution, [self.dots, self.p, self.ap, A.diag, self._x, self.r, self.z])
+        if self._m is None:
+            self._launch(lk.update_solution, [self.dots, self.p, self.ap, A.diag, self._x, self.r, self.z])
+        else:
+            self._launch(lk.update_solution_residual, [self.dots, self.p, self.ap, self._x, self.r])
+            self._m.apply(self.r, self.z)
         self.dot(self.r, self.z, self.dots, lk.RZ_NEW, c=self.r)  # r.z and r.r
         self._launch(lk.update_direction, [self.dots, self.z, self.p])
         self._launch(lk.advance, [self.dots, self.flags, self._tol2, self.max_iterations], dim=1)

@@ -1,0 +1,168 @@
+"""Aggregation multigrid preconditioner for the PPE conjugate gradients (kernels/multigrid.py).
+
+Levels: 0 the particles (the matrix-free PPE operator), 1 a Cartesian grid of square cells of side
+`cell * l0` over the domain [lower, upper] (each unknown particle belongs to the cell holding its position at
+setup), then 2 x 2 aggregation of cells until at most `coarsest_cells` remain. Prolongation P is piecewise
+constant, restriction R = P^T, coarse operators R A P (Galerkin) as dense stencils.
+
+One application z = M r is a symmetric V-cycle: one damped-Jacobi sweep (weight `omega`) before and the same
+after, the coarse correction scaled by `correction` (over-correction: piecewise-constant prolongation
+under-estimates smooth errors; 1.5 measured best, bench/NOTES.md), and `coarsest_sweeps` symmetric
+Gauss-Seidel sweeps on the coarsest grid. Written out, M = S (2 I - A S) + (I - S A) P (c B) P^T (I - A S) with
+S = omega D^-1 and B the coarse cycle: symmetric, and positive definite because omega < 2 / lambda_max(D^-1 A)
+(the PPE matrix is diagonally dominant, so lambda_max <= 2) and B is positive semi-definite. CG needs exactly
+that: a fixed SPD operator.
+
+Allocation: everything is allocated at construction (sizes from the domain bounds and the spacing), so
+`apply` allocates nothing and can be captured in a CUDA graph inside `wp.capture_while`. `setup` (once per
+step, after the PPE assembly) sorts the unknowns by cell with the stable `wp.utils.radix_sort_pairs` and
+builds the coarse operators by gathers: deterministic run to run.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import warp as wp
+
+from .kernels import multigrid as mk
+from .kernels import pressure as pk
+
+
+class Jacobi:
+    """z = D^-1 r. ConjugateGradient fuses this into its own kernels when given no preconditioner; the object
+    is the same operator through the generic `apply` path."""
+
+    def __init__(self, diag: wp.array):
+        self.diag = diag
+
+    def apply(self, r: wp.array, z: wp.array) -> None:
+        wp.launch(mk.inverse_diagonal, dim=r.shape[0], device=r.device, inputs=[r, self.diag, z])
+
+
+@dataclass
+class Level:
+    nx: int
+    ny: int
+    s: int  # stencil half-width
+    stencil: wp.array  # (cells, (2 s + 1)^2)
+    wd: wp.array  # omega / stencil centre (the smoother; centre 1 on empty cells)
+    active: wp.array  # 1 where the cell holds unknowns
+    r: wp.array
+    z: wp.array
+
+    @property
+    def cells(self) -> int:
+        return self.nx * self.ny
+
+
+def grid_shape(lower, upper, h: float) -> tuple[int, int]:
+    return (max(1, int(math.ceil((upper[0] - lower[0]) / h))), max(1, int(math.ceil((upper[1] - lower[1]) / h))))
+
+
+class Multigrid:
+    def __init__(self, count: int, dtype, device, lower, upper, spacing: float, radius: float, cell: float = 2.0,
+                 omega: float = 0.8, correction: float = 1.5, coarsest_cells: int = 32, coarsest_sweeps: int = 8):
+        """count unknowns (particles), `radius` the Laplacian support [m] (stencil reach of level 1)."""
+        if not 0.0 < omega < 1.0:
+            raise ValueError(f"omega must lie in (0, 1) for a positive V-cycle, got {omega}")
+        self.count = count
+        self.dtype = dtype
+        self.device = wp.get_device(device)
+        self.lower = np.asarray(lower, dtype=float)
+        self.upper = np.asarray(upper, dtype=float)
+        self.h = float(cell * spacing)
+        self.omega = dtype(omega)
+        self.correction = dtype(correction)
+        self.coarsest_sweeps = int(coarsest_sweeps)
+        nx, ny = grid_shape(self.lower, self.upper, self.h)
+        s = max(1, int(math.ceil(radius / self.h - 1e-9)))
+        self.levels: list[Level] = []
+        while True:
+            self.levels.append(self._level(nx, ny, s))
+            if nx * ny <= coarsest_cells or (nx == 1 and ny == 1):
+                break
+            nx, ny, s = (nx + 1) // 2, (ny + 1) // 2, (s + 1) // 2
+        cells = self.levels[0].cells
+        self.cell_of = wp.zeros(count, dtype=wp.int32, device=self.device)
+        self.keys = wp.zeros(2 * count, dtype=wp.int32, device=self.device)
+        self.order = wp.zeros(2 * count, dtype=wp.int32, device=self.device)
+        self.start = wp.zeros(cells, dtype=wp.int32, device=self.device)
+        self.end = wp.zeros(cells, dtype=wp.int32, device=self.device)
+        self.key_bits = max(1, int(cells).bit_length())  # keys run 0..cells
+        self.t = wp.zeros(count, dtype=dtype, device=self.device)
+        self.wd = wp.zeros(count, dtype=dtype, device=self.device)  # omega / diag of the particles
+        self._operator = None
+        self._commands = None
+        self._commands_key = None
+
+    def _level(self, nx: int, ny: int, s: int) -> Level:
+        n, w, d = nx * ny, (2 * s + 1) ** 2, self.device
+        z = lambda: wp.zeros(n, dtype=self.dtype, device=d)  # noqa: E731
+        return Level(nx, ny, s, wp.zeros((n, w), dtype=self.dtype, device=d), wp.ones(n, dtype=self.dtype, device=d),
+                     wp.zeros(n, dtype=wp.int32, device=d), z(), z())
+
+    def describe(self) -> str:
+        return " > ".join(f"{L.nx}x{L.ny}(s={L.s})" for L in self.levels)
+
+    # -- setup, once per assembled operator ---------------------------------------------------------
+    def setup(self, operator, x: wp.array, kind: wp.array, surface: wp.array) -> None:
+        """Aggregate the unknowns by position and build the coarse operators of `operator` (row, row_count,
+        coef, diag as assembled by kernels/pressure.py, and its matvec)."""
+        self._operator = operator
+        n, d, L1 = self.count, self.device, self.levels[0]
+        wp.launch(mk.assign_cells, dim=n, device=d,
+                  inputs=[x, kind, surface, wp.vec3(*self.lower), 1.0 / self.h, L1.nx, L1.ny, self.cell_of,
+                          self.keys, self.order])
+        wp.utils.radix_sort_pairs(self.keys, self.order, n, end_bit=self.key_bits)
+        self.start.zero_()
+        self.end.zero_()
+        wp.launch(mk.cell_ranges, dim=n, device=d, inputs=[self.keys, n, L1.cells, self.start, self.end])
+        wp.launch(mk.galerkin_particles, dim=L1.cells, device=d,
+                  inputs=[self.order, self.start, self.end, self.cell_of, operator.row, operator.row_count,
+                          operator.coef, operator.diag, L1.ny, L1.s, self.omega, L1.stencil, L1.wd, L1.active])
+        wp.launch(mk.weighted_inverse, dim=n, device=d, inputs=[operator.diag, self.omega, self.wd])
+        for fine, coarse in zip(self.levels, self.levels[1:]):
+            wp.launch(mk.galerkin_cells, dim=coarse.cells, device=d,
+                      inputs=[fine.stencil, fine.active, fine.nx, fine.ny, fine.s, coarse.ny, coarse.s, self.omega,
+                              coarse.stencil, coarse.wd, coarse.active])
+
+    # -- the V-cycle: z = M r, allocation-free ------------------------------------------------------
+    def apply(self, r: wp.array, z: wp.array) -> None:
+        """z = M r. Launch policy: the cycle's launches are recorded once per (r, z, operator arrays) and
+        replayed (a recorded launch costs 4 us on the CPU against 41 us for wp.launch, warp 1.19.0)."""
+        A = self._operator
+        key = tuple(a.ptr for a in (r, z, A.row, A.row_count, A.coef, A.diag))
+        if self._commands is None or self._commands_key != key:
+            self._commands = self._record(r, z)
+            self._commands_key = key
+        for command in self._commands:
+            command.launch()
+
+    def _record(self, r: wp.array, z: wp.array) -> list:
+        A, d, n, w, c = self._operator, self.device, self.count, self.omega, self.correction
+        levels = self.levels
+        out = []
+
+        def launch(kernel, dim, inputs):
+            out.append(wp.launch(kernel, dim=dim, device=d, inputs=inputs, record_cmd=True))
+
+        L1 = levels[0]
+        one = self.dtype(1.0)
+        launch(mk.scale_by, n, [self.wd, r, z])
+        launch(pk.matvec, n, [A.row, A.row_count, A.coef, A.diag, z, r, -one, one, self.t])  # t = r - A z
+        launch(mk.restrict_particles, L1.cells, [self.order, self.start, self.end, self.t, L1.r])
+        for fine, coarse in zip(levels, levels[1:]):
+            launch(mk.down_cells, coarse.cells, [fine.stencil, fine.active, fine.wd, fine.nx, fine.ny, fine.s, w,
+                                                 fine.r, coarse.ny, coarse.r])
+        C = levels[-1]
+        launch(mk.coarsest_solve, 1, [C.stencil, C.active, C.ny, C.s, self.coarsest_sweeps, C.r, C.z])
+        for fine, coarse in reversed(list(zip(levels, levels[1:]))):
+            launch(mk.up_cells, fine.cells, [fine.stencil, fine.active, fine.wd, fine.ny, fine.s, coarse.z, coarse.ny,
+                                             c, fine.r, fine.z])
+        launch(mk.prolong_particles, n, [self.cell_of, L1.z, c, z])
+        launch(pk.matvec, n, [A.row, A.row_count, A.coef, A.diag, z, r, -one, one, self.t])
+        launch(mk.add_scaled, n, [self.wd, self.t, z])
+        return out
