@@ -7,8 +7,10 @@ constant, restriction R = P^T, coarse operators R A P (Galerkin) as dense stenci
 
 One application z = M r is a symmetric V-cycle: one damped-Jacobi sweep (weight `omega`) before and the same
 after, the coarse correction scaled by `correction` (over-correction: piecewise-constant prolongation
-under-estimates smooth errors; 1.5 measured best, bench/NOTES.md), and `coarsest_sweeps` symmetric
-Gauss-Seidel sweeps on the coarsest grid. Written out, M = S (2 I - A S) + (I - S A) P (c B) P^T (I - A S) with
+under-estimates smooth errors), and `coarsest_sweeps` symmetric Gauss-Seidel sweeps on the coarsest grid.
+Defaults from a sweep on a 225-row tank (70,892 particles, warm start, tolerance 1e-6; bench/NOTES.md):
+iterations 14 at (omega 0.8, correction 1.5), 18 at correction 1.3, 12 at 1.8, 10 at (0.9, 1.8); cells of
+3 l0: 16; coarsest grid of 8 cells instead of 32, or 2 sweeps instead of 8: 15. Written out, M = S (2 I - A S) + (I - S A) P (c B) P^T (I - A S) with
 S = omega D^-1 and B the coarse cycle: symmetric, and positive definite because omega < 2 / lambda_max(D^-1 A)
 (the PPE matrix is diagonally dominant, so lambda_max <= 2) and B is positive semi-definite. CG needs exactly
 that: a fixed SPD operator.
@@ -64,7 +66,7 @@ def grid_shape(lower, upper, h: float) -> tuple[int, int]:
 
 class Multigrid:
     def __init__(self, count: int, dtype, device, lower, upper, spacing: float, radius: float, cell: float = 2.0,
-                 omega: float = 0.8, correction: float = 1.5, coarsest_cells: int = 32, coarsest_sweeps: int = 8):
+                 omega: float = 0.9, correction: float = 1.8, coarsest_cells: int = 32, coarsest_sweeps: int = 8):
         """count unknowns (particles), `radius` the Laplacian support [m] (stencil reach of level 1)."""
         if not 0.0 < omega < 1.0:
             raise ValueError(f"omega must lie in (0, 1) for a positive V-cycle, got {omega}")

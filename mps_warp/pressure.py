@@ -2,15 +2,20 @@
 
 The operator is matrix-free: per step it keeps one Laplacian weight per neighbour-list entry (`coef`)
 and the row sums (`diag`); `matvec` gathers over the neighbour list (kernels/pressure.py).
+The preconditioner (`ppe.preconditioner`) is Jacobi, or the aggregation multigrid of mps_warp/multigrid.py,
+set up after each assembly.
 """
 
 from __future__ import annotations
 
 import warp as wp
 
+import numpy as np
+
 from .cg import ConjugateGradient, SolveResult
 from .kernels import pressure as pk
 from .lattice import LatticeConstants
+from .multigrid import Multigrid
 from .neighbours import NeighbourList, column_array
 from .state import ParticleState
 
@@ -23,8 +28,16 @@ PRECISIONS = {"float64": wp.float64, "float32": wp.float32}
 SOURCES = {"mixed": pk.SOURCE_MIXED, "density": pk.SOURCE_DENSITY}
 
 
+# Without the domain bounds (`lower`, `upper`), the multigrid grid covers the particles of the first assembly,
+# widened by these fractions of their extent (x on both sides, y below and above: water rises, never sinks
+# much); particles beyond it are aggregated into the edge cells, which stays correct, only less effective.
+FALLBACK_MARGIN = {"x": 0.25, "below": 0.1, "above": 1.0}
+
+
 class PressureSolver:
-    def __init__(self, case, lattice: LatticeConstants, count: int, device, weight_kind: int):
+    def __init__(self, case, lattice: LatticeConstants, count: int, device, weight_kind: int,
+                 lower=None, upper=None):
+        """lower, upper: corners of the domain (geometry.Particles), which size the multigrid's grid."""
         ppe = case.ppe
         self.dtype = PRECISIONS[ppe.precision]
         self.device = device
@@ -44,8 +57,26 @@ class PressureSolver:
         self.row = column_array(1, count, wp.int32, device)
         self.coef = column_array(1, count, self.dtype, device)
         self.cg = ConjugateGradient(count, self.dtype, device, ppe.tolerance, ppe.max_iterations)
+        self.spacing = case.spacing
+        self.multigrid: Multigrid | None = None
+        self._use_multigrid = ppe.preconditioner == "multigrid"
+        if self._use_multigrid and lower is not None and upper is not None:
+            self.multigrid = self._make_multigrid(count, lower, upper)
         self._graph = None
         self._graph_key = None
+
+    def _make_multigrid(self, count: int, lower, upper) -> Multigrid:
+        return Multigrid(count, self.dtype, self.device, lower, upper, self.spacing, self.lattice.re_laplacian)
+
+    def _fallback_multigrid(self, state: ParticleState) -> Multigrid:
+        """The multigrid over the particles' bounding box, widened (FALLBACK_MARGIN): one host read."""
+        x = state.x.numpy().astype(float)
+        lo, hi = x.min(axis=0), x.max(axis=0)
+        extent = np.maximum(hi - lo, self.spacing)
+        m, pad = FALLBACK_MARGIN, 4.0 * self.spacing
+        lower = [lo[0] - m["x"] * extent[0] - pad, lo[1] - m["below"] * extent[1] - pad, 0.0]
+        upper = [hi[0] + m["x"] * extent[0] + pad, hi[1] + m["above"] * extent[1] + pad, 0.0]
+        return self._make_multigrid(state.count, lower, upper)
 
     # -- the linear operator seen by CG -------------------------------------------------------------
     def matvec(self, x, y, z, alpha, beta) -> None:
@@ -65,6 +96,10 @@ class PressureSolver:
         wp.launch(pk.source, dim=state.count, device=self.device,
                   inputs=[state.kind, state.surface, state.n, div, self.source_kind, self.gamma, self.rho, dt,
                           L.n0, L.laplacian_coefficient, self.b])
+        if self._use_multigrid:
+            if self.multigrid is None:
+                self.multigrid = self._fallback_multigrid(state)
+            self.multigrid.setup(self, state.x, state.kind, state.surface)
 
     def solve(self, state: ParticleState) -> None:
         """CG solve, then P = x (clamped if asked) and the dummies' pressure copied from their walls.
@@ -88,7 +123,7 @@ class PressureSolver:
                       inputs=[state.kind, state.surface, state.p, self.x])
         else:
             self.x.zero_()
-        self.cg.solve(self, self.b, self.x)
+        self.cg.solve(self, self.b, self.x, self.multigrid)
         wp.launch(pk.store_pressure, dim=state.count, device=self.device, inputs=[self.x, self.clamp, state.p])
         if self.dummy_pressure:
             wp.launch(pk.copy_dummy_pressure, dim=state.count, device=self.device,

@@ -105,6 +105,10 @@ SECTIONS: dict[str, tuple[str, list[Key]]] = {
            low=0.0, high=1.0, low_open=True, high_open=True),
         _k("max_iterations", "int", 2000, "Conjugate-gradient iteration cap; reaching it stops the run.", "",
            low=1),
+        _k("preconditioner", "str", "jacobi", "Preconditioner of the conjugate gradients: 'jacobi' (diagonal) or "
+           "'multigrid' (aggregation V-cycle over a grid of 2 l0 cells, coarse operators R A P; a few times fewer "
+           "iterations, nearly independent of the depth: docs/numerics.md, bench/NOTES.md).",
+           choices=("jacobi", "multigrid")),
         _k("precision", "str", "float64", "Floating-point type of the solve (the particle state is float32).",
            choices=("float64", "float32")),
         _k("air_ghosts", "bool", True, "Count the empty part of a particle's Laplacian support (beyond the free "

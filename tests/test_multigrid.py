@@ -1,0 +1,165 @@
+"""The multigrid preconditioner (mps_warp/multigrid.py): a fixed SPD operator, Galerkin coarse operators,
+PCG to the Jacobi answer in far fewer iterations, bit-identical repeats."""
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+import warp as wp
+
+from mps_warp.case import parse_case
+from mps_warp.cg import ConjugateGradient
+from mps_warp.kernels import pressure as pk
+from mps_warp.multigrid import Jacobi, Multigrid
+from mps_warp.solver import Solver
+
+from test_ppe import SMALL
+
+DEEP = """
+[particles]
+spacing = 0.01
+[time]
+end = 0.01
+dt = 0.001
+velocity_scale = 1.0
+[tank]
+width = 0.12
+height = 0.9
+[[fluid]]
+x = [0.0, 0.12]
+y = [0.0, 0.8]
+"""
+
+
+def assembled(text, device):
+    """A Solver with its PPE assembled at the first step's predicted positions."""
+    s = Solver(parse_case(text), device)
+    dt = s.case.time.dt
+    for name, stage in s.stages:
+        if name == "pressure_solve":
+            break
+        stage(dt)
+    return s
+
+
+def ppe_matrix(P) -> sp.csr_matrix:
+    """The PPE operator as a scipy matrix, from its assembled arrays."""
+    row, coef, count, diag = P.row.numpy(), P.coef.numpy().astype(float), P.row_count.numpy(), P.diag.numpy()
+    n = len(diag)
+    i = np.concatenate([np.full(c, k) for k, c in enumerate(count)] + [np.zeros(0, int)])
+    j = np.concatenate([row[:c, k] for k, c in enumerate(count)] + [np.zeros(0, int)])
+    v = -np.concatenate([coef[:c, k] for k, c in enumerate(count)] + [np.zeros(0)])
+    return (sp.coo_matrix((v, (i, j)), shape=(n, n)) + sp.diags(diag.astype(float))).tocsr()
+
+
+def multigrid_for(s, **options):
+    P = s.pressure
+    mg = Multigrid(s.state.count, P.dtype, s.device, s.particles.lower, s.particles.upper, s.case.spacing,
+                   s.lattice.re_laplacian, **options)
+    mg.setup(P, s.state.x, s.state.kind, s.state.surface)
+    return mg
+
+
+def apply(mg, v, device):
+    r = wp.array(v, dtype=wp.float64, device=device)
+    z = wp.zeros_like(r)
+    mg.apply(r, z)
+    return z.numpy()
+
+
+def stencil_matrix(level) -> np.ndarray:
+    """A level's stencil array as a dense (cells, cells) matrix."""
+    st, s, ny = level.stencil.numpy(), level.s, level.ny
+    n = level.cells
+    M = np.zeros((n, n))
+    for c in range(n):
+        ci, cj = divmod(c, ny)
+        for dx in range(-s, s + 1):
+            for dy in range(-s, s + 1):
+                a = st[c, (dx + s) * (2 * s + 1) + dy + s]
+                if a != 0.0:
+                    M[c, (ci + dx) * ny + cj + dy] += a
+    return M
+
+
+def test_vcycle_is_symmetric_positive_definite(device):
+    s = assembled(SMALL, device)
+    mg = multigrid_for(s)
+    assert len(mg.levels) >= 3
+    n = s.state.count
+    M = np.stack([apply(mg, e, device) for e in np.eye(n)], axis=1)  # column k = M e_k
+    scale = np.abs(M).max()
+    np.testing.assert_allclose(M, M.T, rtol=0, atol=1e-13 * scale)
+    rng = np.random.default_rng(0)
+    x, y = rng.normal(size=n), rng.normal(size=n)
+    assert x @ apply(mg, y, device) == pytest.approx(y @ apply(mg, x, device), rel=1e-12)
+    assert np.linalg.eigvalsh(0.5 * (M + M.T)).min() > 1e-6 * scale
+
+
+def test_coarse_operators_are_galerkin_products(device):
+    s = assembled(SMALL, device)
+    mg = multigrid_for(s)
+    A = ppe_matrix(s.pressure)
+    cell = mg.cell_of.numpy()
+    unknown = cell >= 0
+    assert unknown.sum() == ((s.particles.kind != 2) & (s.state.surface.numpy() == 0)).sum()
+    L1 = mg.levels[0]
+    idx = np.flatnonzero(unknown)
+    R = sp.csr_matrix((np.ones(len(idx)), (cell[idx], idx)), shape=(L1.cells, len(cell)))
+    expected = (R @ A @ R.T).toarray()
+    empty = np.asarray(R.sum(axis=1)).ravel() == 0
+    expected[empty, empty] = 1.0  # empty cells are identity rows
+    got = stencil_matrix(L1)
+    np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
+    assert (L1.active.numpy() == ~empty).all()
+    for fine, coarse in zip(mg.levels, mg.levels[1:]):
+        f = np.arange(fine.cells)
+        fi, fj = np.divmod(f, fine.ny)
+        live = fine.active.numpy() == 1
+        R2 = sp.csr_matrix((np.ones(live.sum()), ((fi // 2 * coarse.ny + fj // 2)[live], f[live])),
+                           shape=(coarse.cells, fine.cells))
+        expected = (R2 @ sp.csr_matrix(stencil_matrix(fine)) @ R2.T).toarray()
+        empty = np.asarray(R2.sum(axis=1)).ravel() == 0
+        expected[empty, empty] = 1.0
+        np.testing.assert_allclose(stencil_matrix(coarse), expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
+
+
+def solve(s, preconditioner, tolerance=1e-8):
+    P = s.pressure
+    cg = ConjugateGradient(s.state.count, P.dtype, s.device, tolerance, 5000)
+    x = wp.zeros(s.state.count, dtype=P.dtype, device=s.device)
+    cg.solve(P, P.b, x, preconditioner)
+    return x.numpy(), cg.result()
+
+
+def test_multigrid_pcg_matches_jacobi_in_far_fewer_iterations(device):
+    s = assembled(DEEP, device)  # 80 rows deep
+    x_jacobi, jacobi = solve(s, None)
+    x_mg, mg = solve(s, multigrid_for(s))
+    assert jacobi.converged and mg.converged
+    assert mg.iterations * 5 <= jacobi.iterations, (mg.iterations, jacobi.iterations)
+    np.testing.assert_allclose(x_mg, x_jacobi, rtol=0, atol=1e-6 * np.abs(x_jacobi).max())
+    # the Jacobi object through the generic path is the fused Jacobi, bit for bit
+    x_object, obj = solve(s, Jacobi(s.pressure.diag))
+    assert obj.iterations == jacobi.iterations
+    np.testing.assert_array_equal(x_object, x_jacobi)
+
+
+def test_multigrid_solve_is_deterministic(device):
+    s = assembled(DEEP, device)
+    first = solve(s, multigrid_for(s))
+    again = solve(s, multigrid_for(s))  # setup (sort, coarse operators) and solve both repeated
+    assert first[1].iterations == again[1].iterations
+    np.testing.assert_array_equal(first[0], again[0])
+
+
+def test_solver_with_multigrid_case_key(device):
+    """ppe.preconditioner = "multigrid" through the Solver: same pressure as Jacobi after a few steps."""
+    text = DEEP.replace("end = 0.01", "end = 0.005") + "\n[output]\nvtk = false\n"
+    runs = {}
+    for name in ("jacobi", "multigrid"):
+        s = Solver(parse_case(text + f'\n[ppe]\npreconditioner = "{name}"\ntolerance = 1e-9\n'), device)
+        iterations = [s.step().cg_iterations for _ in range(3)]
+        runs[name] = (s.state.p.numpy(), iterations)
+    (p_j, it_j), (p_m, it_m) = runs["jacobi"], runs["multigrid"]
+    np.testing.assert_allclose(p_m, p_j, rtol=0, atol=1e-4 * np.abs(p_j).max())
+    assert sum(it_m) * 4 <= sum(it_j), (it_m, it_j)
