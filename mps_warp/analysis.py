@@ -124,3 +124,34 @@ def compare_front(front: np.ndarray, T_max: float = 2.5) -> dict:
     return {"T": mm[:, 0], "Z_mm": mm[:, 1], "Z_sim": sim, "relative_error": sim / mm[:, 1] - 1,
             "speed_mm": float(speed_mm), "speed_sim": float(speed_sim), "time_shift": shift,
             "aligned_error": aligned / mm[:, 1] - 1}
+
+
+def clip_below(poly: np.ndarray, level: float) -> np.ndarray:
+    """The part of a polygon below y = level (Sutherland-Hodgman against one half-plane)."""
+    out = []
+    n = len(poly)
+    for k in range(n):
+        a, b = poly[k], poly[(k + 1) % n]
+        a_in, b_in = a[1] <= level, b[1] <= level
+        if a_in:
+            out.append(a)
+        if a_in != b_in:
+            t = (level - a[1]) / (b[1] - a[1])
+            out.append(a + t * (b - a))
+    return np.array(out)
+
+
+def hydrostatic_heel_moment(polygon: np.ndarray, cog, angle: float, level: float, rho: float, g: float):
+    """Buoyancy force [N/m] and its moment about cog [N m/m] on a polygon (upright outline) turned by `angle`
+    [rad] about cog, in still water with its surface at y = level: rho g times the submerged area, acting
+    upwards at the submerged area's centroid."""
+    from .body import polygon_moments, rotate
+
+    cog = np.asarray(cog, dtype=float)
+    turned = cog + rotate(np.asarray(polygon, dtype=float) - cog, angle)
+    wet = clip_below(turned, level)
+    if len(wet) < 3:
+        return 0.0, 0.0
+    area, centroid, _ = polygon_moments(wet)
+    force = rho * g * area
+    return force, (centroid[0] - cog[0]) * force

@@ -204,6 +204,13 @@ def _check_value(k: Key, v, where: str):
     elif k.kind == "str":
         if not isinstance(v, str):
             raise CaseError(f"{where} must be a string, got {v!r}")
+    elif k.kind == "points":
+        if (not isinstance(v, list) or not all(isinstance(c, list) and len(c) == 2 and all(_is_number(e) for e in c)
+                                               for c in v)):
+            raise CaseError(f"{where} must be a list of [x, y] points{unit}, got {v!r}")
+        v = [[float(e) for e in c] for c in v]
+        if not all(math.isfinite(e) for c in v for e in c):
+            raise CaseError(f"{where} must be finite, got {v!r}")
     elif k.kind in ("vector", "interval"):
         if not isinstance(v, list) or len(v) != k.length or not all(_is_number(c) for c in v):
             raise CaseError(f"{where} must be a list of {k.length} numbers{unit}, got {v!r}")

@@ -37,6 +37,7 @@ def write_checkpoint(folder: Path, solver, output, next_frame: float) -> Path:
         f.attrs["time"] = solver.time
         f.attrs["max_speed"] = solver.max_speed
         f.attrs["next_frame"] = next_frame
+        f.attrs["bodies"] = json.dumps([b.state() for b in solver.bodies])
         f["case/text"] = case.text
         f["case/overrides"] = json.dumps(case.overrides)
         f["case"].attrs["path"] = case.path
@@ -75,6 +76,8 @@ def load_state(solver, attrs: dict, state: dict) -> None:
     solver.step_count = int(attrs["step"])
     solver.time = float(attrs["time"])
     solver.max_speed = float(attrs["max_speed"])
+    for b, saved in zip(solver.bodies, json.loads(attrs.get("bodies", "[]"))):
+        b.load_state(saved)
 
 
 def remove(folder: Path) -> None:

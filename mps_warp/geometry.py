@@ -10,12 +10,13 @@ that is not solid, so a block may run into the beach.
 
 Solid sites belong to a motion group: 0 is fixed, 1 is the piston wavemaker (the tank's left wall above the
 bottom) when the case has one. A moving group is a rigid body whose particles follow a prescribed motion.
+Floating bodies ([[body]], mps_warp/body.py) come last, body k in group FIRST_BODY + k.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.ndimage import distance_transform_cdt
@@ -25,7 +26,7 @@ from .errors import CaseError
 
 FLUID, WALL, DUMMY = 0, 1, 2  # mirrors kernels/kinds.py
 KIND_NAMES = {FLUID: "fluid", WALL: "wall", DUMMY: "dummy"}
-FIXED, PISTON = 0, 1  # motion groups
+FIXED, PISTON, FIRST_BODY = 0, 1, 2  # motion groups
 MAX_SITES = 50_000_000  # lattice sites (about 6 GB of host arrays while building)
 
 
@@ -39,6 +40,8 @@ class Particles:
     group: np.ndarray  # motion group of each particle (0 fixed; fluid 0 too)
     lower: np.ndarray  # corner of the domain, (3,)
     upper: np.ndarray
+    bodies: list = field(default_factory=list)  # BodyGeometry of each [[body]]
+    body_index: list = field(default_factory=list)  # particle indices of each body
 
     @property
     def count(self) -> int:
@@ -139,6 +142,7 @@ def build_particles(case) -> Particles:
             raise CaseError(f"{where} overlaps an earlier [[fluid]] block; give blocks that do not share area")
         water |= block_sites
     water &= ~solid
+    bodies = _build_bodies(case, layers - 1, X, Y, solid, water)
     if not water.any():
         raise CaseError("the [[fluid]] blocks hold no water particle (they lie inside solids)")
     wall = solid & (layer == 1)
@@ -147,6 +151,12 @@ def build_particles(case) -> Particles:
     x = np.concatenate([np.stack([X[m], Y[m], np.zeros(m.sum())], axis=1) for m in order])
     kind = np.concatenate([np.full(m.sum(), k, dtype=np.int32) for k, m in zip((FLUID, WALL, DUMMY), order)])
     grp = np.concatenate([group[m] for m in order]).astype(np.int32)
+    body_index = []
+    for k, b in enumerate(bodies):
+        body_index.append(np.arange(len(kind), len(kind) + len(b.kind)))
+        x = np.concatenate([x, np.stack([b.x[:, 0], b.x[:, 1], np.zeros(len(b.kind))], axis=1)])
+        kind = np.concatenate([kind, b.kind])
+        grp = np.concatenate([grp, np.full(len(b.kind), FIRST_BODY + k, dtype=np.int32)])
     parent = np.arange(len(kind), dtype=np.int32)
     for g in np.unique(grp):
         walls_g = np.flatnonzero((kind == WALL) & (grp == g))
@@ -158,7 +168,43 @@ def build_particles(case) -> Particles:
     lower = np.array([-pad, -layers * l0 - 2 * l0, -l0])
     top = tank.height + layers * l0 + 2 * l0 if tank.closed_top else 2.0 * tank.height + pad
     upper = np.array([tank.width + layers * l0 + 2 * l0, top, l0])
-    return Particles(x=x, kind=kind, parent=parent, group=grp, lower=lower, upper=upper)
+    return Particles(x=x, kind=kind, parent=parent, group=grp, lower=lower, upper=upper, bodies=bodies,
+                     body_index=body_index)
+
+
+def _build_bodies(case, dummy_layers: int, X, Y, solid, water) -> list:
+    """The [[body]] particles; removes from `water` the sites a body covers or comes closer to than l0/2."""
+    from .body import build_body, distance_to_outline
+
+    l0 = case.spacing
+    tank = case.tank
+
+    def from_lattice(x0, x1, y0, y1):
+        i = np.arange(math.floor(x0 / l0), math.ceil(x1 / l0) + 1)
+        j = np.arange(math.floor(y0 / l0), math.ceil(y1 / l0) + 1)
+        I, J = np.meshgrid(i, j, indexing="ij")
+        return (I + 0.5) * l0, (J + 0.5) * l0
+
+    bodies = []
+    solid_points = np.stack([X[solid], Y[solid]], axis=1)
+    tree = cKDTree(solid_points) if len(solid_points) else None
+    for k, spec in enumerate(case.body):
+        b = build_body(spec, k, l0, dummy_layers, case.physics.density, from_lattice)
+        where = f"body[{k}] ({b.name})"
+        lo, hi = b.x.min(axis=0), b.x.max(axis=0)
+        if lo[0] < 0 or hi[0] > tank.width or lo[1] < 0 or hi[1] > tank.height:
+            raise CaseError(f"{where} reaches [{lo[0]:.4g}, {hi[0]:.4g}] x [{lo[1]:.4g}, {hi[1]:.4g}] m, outside the "
+                            f"tank [0, {tank.width:g}] x [0, {tank.height:g}] m")
+        if tree is not None and tree.query(b.x)[0].min() < 0.75 * l0:
+            raise CaseError(f"{where} overlaps or touches a wall or the beach; keep it at least a spacing clear")
+        for other in bodies:
+            if cKDTree(other.x).query(b.x)[0].min() < 0.75 * l0:
+                raise CaseError(f"{where} overlaps body {other.name}")
+        covered = b.covered_polygon()
+        near = inside_polygon(X, Y, covered) | (distance_to_outline(X, Y, covered) < 0.5 * l0 * (1 - 1e-6))
+        water &= ~near
+        bodies.append(b)
+    return bodies
 
 
 def stroke_margin(case) -> float:

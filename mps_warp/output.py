@@ -29,6 +29,19 @@ STEP_FIELDS = {
 }
 
 OUR_FILES = ("results.h5", "frames.pvd", "frames")
+BODY_FIELDS = {  # bodies/<name>/<field>, one value per step; StepInfo.bodies rows in this order
+    "x": ("m", "centre of gravity, x"),
+    "y": ("m", "centre of gravity, y"),
+    "angle": ("rad", "roll angle, anticlockwise positive"),
+    "vx": ("m/s", "velocity of the centre of gravity, x"),
+    "vy": ("m/s", "velocity of the centre of gravity, y"),
+    "angular_velocity": ("rad/s", "roll rate"),
+    "force_x": ("N/m", "fluid force (pressure and viscous), x"),
+    "force_y": ("N/m", "fluid force (pressure and viscous), y"),
+    "torque": ("N m/m", "fluid torque about the centre of gravity (pressure and viscous)"),
+    "torque_pressure": ("N m/m", "pressure part of the torque: the buoyancy restoring moment M_B"),
+}
+HISTORY = ("steps", "gauges", "frames", "bodies")
 
 
 def pyvista_or_none():
@@ -104,7 +117,7 @@ class RunOutput:
         p["kind"] = s.particles.kind
         p["initial_position"] = s.particles.x.astype(np.float32)
         if history is not None:  # resumed: the history so far, datasets still growable
-            for name in ("steps", "gauges", "frames"):
+            for name in HISTORY:
                 if name in history["history"]:
                     history.copy(history["history"][name], f, name=name)
             f.attrs["restarted_at_step"] = int(history.attrs["step"])
@@ -129,6 +142,21 @@ class RunOutput:
                 d = steps.create_dataset("paddle", shape=(0,), maxshape=(None,), dtype="f8", chunks=(4096,))
                 d.attrs["unit"] = "m"
                 d.attrs["doc"] = "wavemaker paddle displacement from its rest position at the end of the step"
+            for b in s.bodies:
+                g = f.create_group(f"bodies/{b.name}")
+                g.attrs["mass"] = b.mass
+                g.attrs["inertia"] = b.inertia
+                g.attrs["cog"] = b.geometry.cog
+                g.attrs["initial_angle"] = b.geometry.angle
+                g.attrs["polygon"] = b.geometry.polygon
+                g.attrs["dofs"] = json.dumps(dict(zip(("surge", "heave", "roll"), b.modes)))
+                g.attrs["particles"] = np.asarray(s.particles.body_index[s.bodies.index(b)][[0, -1]])
+                g.create_dataset("time", shape=(0,), maxshape=(None,), dtype="f8", chunks=(4096,))
+                for name, (unit, doc) in BODY_FIELDS.items():
+                    d = g.create_dataset(name, shape=(0,), maxshape=(None,), dtype="f8", chunks=(4096,))
+                    d.attrs["unit"] = unit
+                    d.attrs["doc"] = doc
+                g.create_group("frames")
             frames = f.create_group("frames")
             frames.create_dataset("time", shape=(0,), maxshape=(None,), dtype="f8", chunks=(1024,))
             frames.create_dataset("step", shape=(0,), maxshape=(None,), dtype="i8", chunks=(1024,))
@@ -143,7 +171,7 @@ class RunOutput:
 
     def copy_history(self, group) -> None:
         """Steps, gauges and frames so far into `group` of a checkpoint file."""
-        for name in ("steps", "gauges", "frames"):
+        for name in HISTORY:
             if name in self.h5:
                 self.h5.copy(self.h5[name], group, name=name)
         group.attrs["frames"] = json.dumps(self.frames)
@@ -163,6 +191,11 @@ class RunOutput:
             _append(gauges["time"], n0, [info.time for info in self.pending])
             for k, name in enumerate(self.solver.gauge_names):
                 _append(gauges[name], n0, [info.gauges[k] for info in self.pending])
+        for k, b in enumerate(self.solver.bodies):
+            g = self.h5[f"bodies/{b.name}"]
+            _append(g["time"], n0, [info.time for info in self.pending])
+            for column, name in enumerate(BODY_FIELDS):
+                _append(g[name], n0, [info.bodies[k][column] for info in self.pending])
         self.pending.clear()
 
     def write_frame(self) -> None:
@@ -177,10 +210,28 @@ class RunOutput:
         for key, value in (("time", s.time), ("step", s.step_count)):
             fr[key].resize((index + 1,))
             fr[key][index] = value
+        self._write_body_snapshots(index, fields)
         self._flush_steps()
         if self.vtk:
             self._write_pvd()
         self.h5.flush()
+
+    def _write_body_snapshots(self, index: int, fields: dict) -> None:
+        """bodies/<name>/frames/NNNNN: the particles within `window` body sizes of each body's centre."""
+        for b in self.solver.bodies:
+            window = b.geometry.spec.window
+            if window <= 0:
+                continue
+            size = float(np.ptp(b.geometry.polygon, axis=0).max())
+            near = np.abs(fields["x"][:, :2] - b.q[:2]).max(axis=1) <= window * size
+            g = self.h5[f"bodies/{b.name}/frames"].create_group(f"{index:05d}")
+            g.attrs["time"] = self.solver.time
+            g.attrs["angle"] = b.q[2]
+            g.attrs["cog"] = b.q[:2]
+            g["x"] = fields["x"][near, :2].astype(np.float32)
+            g["kind"] = fields["kind"][near].astype(np.int8)
+            g["pressure"] = fields["p"][near].astype(np.float32)
+            g["surface"] = fields["surface"][near].astype(np.int8)
 
     def _write_vtp(self, path: Path, fields: dict) -> None:
         mesh = self.pv.PolyData(fields["x"].astype(np.float32))

@@ -113,7 +113,9 @@ def load_run(folder: Path):
     with h5py.File(path) as f:
         case = validate(json.loads(f["case/resolved"][()]))
         if "gauges" not in f:
-            raise CaseError(f"{str(path)!r} has no gauges: add [[gauge]] tables to the case")
+            if "bodies" in f:
+                return case, None, {}, f.attrs["status"]
+            raise CaseError(f"{str(path)!r} has no gauges and no bodies: nothing to report")
         t = f["gauges/time"][:]
         gauges = {name: (float(f["gauges"][name].attrs["x"]), f["gauges"][name][:].astype(float))
                   for name in f["gauges"] if name != "time"}
@@ -122,8 +124,15 @@ def load_run(folder: Path):
 
 
 def report(folder: str | Path, png: str | Path | None = None, log=print) -> list[GaugeReport]:
+    """Gauges against linear theory (if the run has gauges), then the bodies (mps_warp/body_report.py)."""
+    from .body_report import body_report
+
     folder = Path(folder)
     case, t, gauges, status = load_run(folder)
+    if t is None:
+        log(f"{folder}: run {status}")
+        body_report(folder, case, log)
+        return []
     if case.wavemaker.kind != "regular":
         raise CaseError("mps-warp report compares against linear theory: it needs wavemaker.kind = 'regular'")
     wave = regular_wave(case)
@@ -143,6 +152,7 @@ def report(folder: str | Path, png: str | Path | None = None, log=print) -> list
     png = Path(png) if png else folder / "gauges.png"
     _plot(png, t, gauges, wave, reports)
     log(f"  plot: {png}")
+    body_report(folder, case, log)
     return reports
 
 

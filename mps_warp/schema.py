@@ -188,6 +188,41 @@ LIST_SECTIONS: dict[str, tuple[str, list[Key]]] = {
     ]),
 }
 
+LIST_SECTIONS["body"] = (
+    "Rigid floating bodies made of particles: a hull layer of wall particles (in the PPE) and dummy layers inside "
+    "it. Each degree of freedom (surge, heave, roll) is 'free' (moved by the fluid force and gravity), 'fixed' "
+    "(held at its initial value) or 'prescribed' (q0 + amplitude sin(2 pi t / period)). Mass properties are per "
+    "metre of width (2D). Output: results.h5 bodies/<name>/ (docs/output.md).", [
+        _k("name", "str", "", "Name in results.h5 (default body0, body1, ...).", ""),
+        _k("shape", "str", "box", "'box' (center, width, height) or 'polygon' (vertices).",
+           choices=("box", "polygon")),
+        _k("center", "vector", [0.0, 0.0], "Box: centre of the box, upright.", "m", length=2),
+        _k("width", "float", 0.0, "Box: width; a whole multiple of particles.spacing.", "m", low=0.0),
+        _k("height", "float", 0.0, "Box: height; a whole multiple of particles.spacing.", "m", low=0.0),
+        _k("polygon", "points", [], "Polygon: vertices [[x, y], ...] of the upright body, anticlockwise or "
+           "clockwise, at least 3.", "m"),
+        _k("mass", "float", 0.0, "Mass per metre of width; 0: density times the area.", "kg/m", low=0.0),
+        _k("density", "float", 0.0, "Density of the body, for the mass (if mass is 0) and the moment of inertia "
+           "(if inertia is 0) of a uniform body.", "kg/m^3", low=0.0),
+        _k("cog", "vector", None, "Centre of gravity of the upright body; default: the centroid of its area.", "m",
+           length=2),
+        _k("inertia", "float", 0.0, "Roll moment of inertia about the centre of gravity, per metre of width; 0: "
+           "that of a uniform body of the mass.", "kg m^2/m", low=0.0),
+        _k("angle", "float", 0.0, "Initial roll angle (heel), anticlockwise positive, about the centre of "
+           "gravity.", "deg", low=-90.0, high=90.0),
+        _k("surge", "str", "fixed", "Horizontal motion of the centre of gravity.",
+           choices=("free", "fixed", "prescribed")),
+        _k("heave", "str", "fixed", "Vertical motion of the centre of gravity.",
+           choices=("free", "fixed", "prescribed")),
+        _k("roll", "str", "free", "Rotation about the centre of gravity.", choices=("free", "fixed", "prescribed")),
+        _k("amplitude", "vector", [0.0, 0.0, 0.0], "Prescribed motion: amplitudes of surge [m], heave [m] and "
+           "roll [deg].", "", length=3),
+        _k("period", "float", 1.0, "Prescribed motion: its period.", "s", low=0.0, low_open=True),
+        _k("window", "float", 3.0, "Snapshots: the particles within this many body sizes of the centre are "
+           "written to results.h5 bodies/<name>/frames at every output frame (for the report's pictures); 0: "
+           "none.", "", low=0.0),
+    ])
+
 REQUIRED_SECTIONS = ("particles", "time", "tank", "fluid")
 
 

@@ -1,6 +1,7 @@
 """The MPS time step of the paper, assembled from the case as an ordered list of named stages.
 
     walls       moving walls to their prescribed position and velocity at t + dt [only with a wavemaker]
+    bodies      floating bodies drift to t + dt, their particles placed (mps_warp/body.py) [only with [[body]]]
     neighbours  hash grid + neighbour list at the start positions (radius re_max + skin)
     viscosity   nu lap v (7)                                    [only if physics.viscosity > 0]
     predictor   v* = v + dt (g + nu lap v), x* = x + dt v*     (step a)
@@ -9,6 +10,7 @@
     surface     free-surface flags (11) or (12)-(13)
     divergence  div v* at x*                                    [only for the mixed source (10)]
     pressure    PPE assembly and CG solve, P = 0 on the surface (step b)
+    body_forces the fluid's force and torque on each body, its velocity kicked    [only with [[body]]]
     corrector   v = v* - dt/rho grad P (5), x = x* + dt (v - v*) (step c)
     health      max |v|, non-finite or escaped particles, surface count
     gauges      water level at the wave gauges                [only with [[gauge]]]
@@ -25,7 +27,9 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
+from .body import RigidBody
 from .errors import CaseError, SimulationError
+from .kernels import body as bk
 from .geometry import DUMMY, KIND_NAMES, PISTON, build_particles, fluid_height
 from .kernels import gauges as gk
 from .kernels import integration as ik
@@ -66,6 +70,7 @@ class StepInfo:
     wall_time: float  # seconds since the run started
     gauges: tuple = ()  # surface elevation at each gauge [m], NaN where no water is found
     paddle: float = float("nan")  # wavemaker position [m]
+    bodies: tuple = ()  # per body: (x, y, angle, vx, vy, omega, fx, fy, torque, torque_pressure)
 
 
 class StageTimer:
@@ -120,6 +125,8 @@ class Solver:
             self.gauge_x = wp.array([g.x for g in case.gauge], dtype=float, device=self.device)
             self.gauge_top = wp.zeros(len(case.gauge), dtype=float, device=self.device)
             self.still_level = still_water_depth(case)
+        self.bodies = [RigidBody(g, idx, case.physics.gravity, self.device)
+                       for g, idx in zip(self.particles.bodies, self.particles.body_index)]
         self.lower = wp.vec3(*self.particles.lower)
         self.upper = wp.vec3(*self.particles.upper)
         self.stages = self._assemble_stages()
@@ -135,6 +142,8 @@ class Solver:
     def _assemble_stages(self):
         case = self.case
         stages = [("walls", self.walls)] if self.motion is not None else []
+        if self.bodies:
+            stages.append(("bodies", self.move_bodies))
         stages.append(("neighbours", self.neighbours))
         if case.physics.viscosity > 0:
             stages.append(("viscosity", self.viscosity))
@@ -144,8 +153,10 @@ class Solver:
         stages += [("density", self.density), ("surface", self.surface)]
         if case.ppe.source == "mixed":
             stages.append(("divergence", self.divergence))
-        stages += [("pressure_assembly", self.pressure_assembly), ("pressure_solve", self.pressure_solve),
-                   ("corrector", self.corrector)]
+        stages += [("pressure_assembly", self.pressure_assembly), ("pressure_solve", self.pressure_solve)]
+        if self.bodies:
+            stages.append(("body_forces", self.body_forces))
+        stages.append(("corrector", self.corrector))
         stages.append(("health", self.health))
         if case.gauge:
             stages.append(("gauges", self.gauges))
@@ -164,6 +175,28 @@ class Solver:
         offset = wp.vec3(self.motion.position(t), 0.0, 0.0)
         velocity = wp.vec3(self.motion.velocity(t), 0.0, 0.0)
         self._launch(wk.move_group, [self.group, self.rest, PISTON, offset, velocity, self.state.x, self.state.v])
+
+    def move_bodies(self, dt):
+        for b in self.bodies:
+            b.drift(self.time, dt)
+            b.place(self.state.x, self.state.v)
+
+    def body_forces(self, dt):
+        """Pressure (and viscous) reaction of the fluid on each body at the predicted positions, then the kick."""
+        s, nl, L, c = self.state, self.nlist, self.lattice, self.case
+        volume = c.spacing ** c.physics.dimensions
+        viscous = c.physics.density * volume * c.physics.viscosity * L.laplacian_coefficient
+        for b in self.bodies:
+            cog = wp.vec3(float(b.q[0]), float(b.q[1]), 0.0)
+            wp.launch(bk.fluid_force_on_body, dim=b.count, device=self.device,
+                      inputs=[b.index, s.x, s.v, s.p, s.kind, nl.neighbours, nl.count, L.re_density,
+                              self.weight_kind, volume * L.gradient_coefficient, int(self.pressure.dummy_pressure),
+                              L.re_laplacian, viscous, cog, b.particle_force, b.particle_torque])
+            force = b.particle_force.numpy().astype(np.float64).sum(axis=0)
+            torque = b.particle_torque.numpy().astype(np.float64).sum(axis=0)
+            b.force = force[:2]
+            b.torque_pressure, b.torque = float(torque[0]), float(torque[1])
+            b.kick(dt)
 
     def gauges(self, dt):
         s = self.state
@@ -278,6 +311,7 @@ class Solver:
         for name, copy in self._last_good.items():
             wp.copy(copy, getattr(s, name))
         self._last_good_clock = (self.time, self.step_count, self.max_speed)
+        self._last_good_bodies = [b.state() for b in self.bodies]
         self._stepping = True
 
     def restore_last_good(self) -> bool:
@@ -288,6 +322,8 @@ class Solver:
         for name, copy in self._last_good.items():
             wp.copy(getattr(self.state, name), copy)
         self.time, self.step_count, self.max_speed = self._last_good_clock
+        for b, saved in zip(self.bodies, self._last_good_bodies):
+            b.load_state(saved)
         self._stepping = False
         return True
 
@@ -309,8 +345,13 @@ class Solver:
             top = self.gauge_top.numpy().astype(float)
             gauges = tuple(np.where(top > -1e29, top + 0.5 * self.case.spacing - self.still_level, np.nan))
         paddle = self.motion.position(self.time) if self.motion is not None else float("nan")
+        bodies = tuple((*b.q, *b.velocity, *b.force, b.torque, b.torque_pressure) for b in self.bodies)
+        for b, row in zip(self.bodies, bodies):
+            if not np.all(np.isfinite(row)):
+                raise SimulationError(f"{where}: body {b.name} has a non-finite pose or force: {row}",
+                                      step=self.step_count, time=self.time)
         return StepInfo(self.step_count, self.time, dt, solve.iterations, solve.residual, self.max_speed,
-                        surface, _time.perf_counter() - self._started, gauges, paddle)
+                        surface, _time.perf_counter() - self._started, gauges, paddle, bodies)
 
     def _describe_bad(self) -> str:
         x = self.state.x.numpy()

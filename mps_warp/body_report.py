@@ -1,0 +1,180 @@
+"""Floating-body report (part of `mps-warp report RUN_DIR`).
+
+Roll decay (no wavemaker): the damped period, the mean time between successive up-crossings of the angle
+through its mean, and the logarithmic decrement, the mean of ln(theta_k / theta_k+1) over successive
+positive peaks; a PNG of the angle against time.
+In waves (a regular wavemaker): the roll angle and the buoyancy restoring moment M_B (the pressure torque
+about the centre of gravity) phase-averaged over the whole wave periods of the steady window at the body
+(opening when the ramped wave has reached it, t_ramp + x / c_g + T, closing at the first reflection from the
+beach or the run's end), as one period against t - t0; and five snapshots of the box and the water around it
+at t0, t0 + T/4, ..., t0 + T for the last whole period of the run that has frames.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from .report import smooth, zero_upcrossings
+
+
+@dataclass
+class DecayFigures:
+    period: float  # damped period [s]
+    decrement: float  # logarithmic decrement
+    peaks: np.ndarray  # (k, 2): time and angle [rad] of the positive peaks
+    first_peak: float  # largest angle [rad]
+
+    def text(self) -> str:
+        return (f"damped period {self.period:.4f} s, logarithmic decrement {self.decrement:.4f} over "
+                f"{len(self.peaks)} positive peaks (first {math.degrees(self.first_peak):.2f} deg)")
+
+
+def decay_figures(t: np.ndarray, angle: np.ndarray) -> DecayFigures:
+    """Damped period and logarithmic decrement of a decaying oscillation (see the module's docstring)."""
+    signal = smooth(t, angle, 0.005 * (t[-1] - t[0]))
+    up = zero_upcrossings(t, signal - 0.0)
+    period = float(np.mean(np.diff(up))) if len(up) > 1 else float("nan")
+    peaks = []
+    for a, b in zip(np.concatenate([[t[0]], up]), np.concatenate([up, [t[-1]]])):
+        sel = (t >= a) & (t < b)
+        if sel.sum() > 2 and signal[sel].max() > 0:
+            k = np.argmax(np.where(sel, signal, -np.inf))
+            if 0 < k < len(t) - 1:
+                peaks.append((t[k], signal[k]))
+    peaks = np.array(peaks) if peaks else np.zeros((0, 2))
+    ratios = peaks[:-1, 1] / peaks[1:, 1] if len(peaks) > 1 else np.array([])
+    decrement = float(np.mean(np.log(ratios[ratios > 0]))) if len(ratios) else float("nan")
+    return DecayFigures(period, decrement, peaks, float(np.max(angle)))
+
+
+def phase_average(t: np.ndarray, values: np.ndarray, period: float, window: tuple[float, float], bins: int = 40):
+    """values averaged at the same phase over the whole periods in window: (phase times, mean, periods, t0)."""
+    periods = int((window[1] - window[0]) // period)
+    if periods < 1:
+        return None
+    t0 = window[1] - periods * period
+    sel = (t >= t0) & (t < window[1])
+    phase = ((t[sel] - t0) % period) / period
+    index = np.minimum((phase * bins).astype(int), bins - 1)
+    mean = np.array([values[sel][index == k].mean() if np.any(index == k) else np.nan for k in range(bins)])
+    return (np.arange(bins) + 0.5) / bins * period, mean, periods, t0
+
+
+def body_report(folder: Path, case, log=print) -> dict:
+    from .wavemaker import regular_wave
+
+    results = {}
+    with h5py.File(Path(folder) / "results.h5") as f:
+        if "bodies" not in f:
+            return results
+        for name in f["bodies"]:
+            g = f["bodies"][name]
+            t = g["time"][:]
+            if len(t) < 10:
+                log(f"  body {name}: too few steps for a report ({len(t)})")
+                continue
+            angle = g["angle"][:]
+            torque = g["torque_pressure"][:]
+            png = Path(folder) / f"body_{name}.png"
+            if case.wavemaker.kind == "regular":
+                wave = regular_wave(case)
+                x = float(g["x"][0])
+                t_open = wave.ramp_periods * wave.period + x / wave.group_velocity + wave.period
+                t_close = t[-1]
+                if case.beach.enabled:
+                    t_close = min(t_close, (2 * case.beach.toe - x) / wave.group_velocity)
+                if t_close - t_open < wave.period:
+                    t_open, t_close = max(t[0], t[-1] - 2 * wave.period), t[-1]
+                    log(f"  body {name}: no steady window before the reflection; averaging the last periods")
+                roll = phase_average(t, angle, wave.period, (t_open, t_close))
+                moment = phase_average(t, torque, wave.period, (t_open, t_close))
+                if roll is None:
+                    log(f"  body {name}: the run is shorter than a wave period after the wave's arrival")
+                    continue
+                amplitude = 0.5 * float(np.nanmax(roll[1]) - np.nanmin(roll[1]))
+                m_amp = 0.5 * float(np.nanmax(moment[1]) - np.nanmin(moment[1]))
+                log(f"  body {name}: over {roll[2]} periods from t0 = {roll[3]:.2f} s: roll amplitude "
+                    f"{math.degrees(amplitude):.2f} deg, M_B amplitude {m_amp:.3f} N m/m")
+                _plot_wave(png, roll, moment)
+                shots = Path(folder) / f"body_{name}_snapshots.png"
+                if _plot_snapshots(shots, g, wave.period):
+                    log(f"  snapshots: {shots}")
+                results[name] = {"roll_amplitude": amplitude, "moment_amplitude": m_amp, "t0": roll[3]}
+            else:
+                d = decay_figures(t, angle)
+                log(f"  body {name}: {d.text()}")
+                _plot_decay(png, t, angle, d)
+                results[name] = d
+            log(f"  plot: {png}")
+    return results
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _plot_decay(png, t, angle, d: DecayFigures):
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 3))
+    ax.plot(t, np.degrees(angle), lw=0.9)
+    if len(d.peaks):
+        ax.plot(d.peaks[:, 0], np.degrees(d.peaks[:, 1]), "o", ms=4)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("roll [deg]")
+    ax.set_title(f"roll decay: T_d = {d.period:.3f} s, log decrement {d.decrement:.3f}", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+
+
+def _plot_wave(png, roll, moment):
+    plt = _pyplot()
+    fig, axes = plt.subplots(2, 1, figsize=(6, 5), sharex=True)
+    axes[0].plot(roll[0], np.degrees(roll[1]), "-o", ms=3)
+    axes[0].set_ylabel("roll [deg]")
+    axes[1].plot(moment[0], moment[1], "-o", ms=3)
+    axes[1].set_ylabel("M_B [N m/m]")
+    axes[1].set_xlabel(f"t - t0 [s] (phase-averaged over {roll[2]} periods, t0 = {roll[3]:.2f} s)")
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+
+
+def _plot_snapshots(png, group, period: float) -> bool:
+    frames = group["frames"]
+    if len(frames) < 5:
+        return False
+    times = np.array([frames[k].attrs["time"] for k in frames])
+    keys = list(frames)
+    t_last = times[-1] - period
+    if t_last < times[0]:
+        return False
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 5, figsize=(16, 3.2), sharey=True)
+    for q, ax in enumerate(axes):
+        k = int(np.argmin(np.abs(times - (t_last + q * period / 4))))
+        fr = frames[keys[k]]
+        x, kind = fr["x"][:], fr["kind"][:]
+        cog = fr.attrs["cog"]  # the frames hold a window: the body is the walls and dummies nearest the cog
+        size = np.ptp(group.attrs["polygon"], axis=0).max()
+        body = (kind != 0) & (np.abs(x - cog).max(axis=1) < 0.75 * size)
+        ax.scatter(x[kind == 0, 0], x[kind == 0, 1], s=0.3, c=fr["pressure"][:][kind == 0], cmap="viridis")
+        ax.scatter(x[body, 0], x[body, 1], s=0.5, c="k")
+        ax.set_title(f"t0 + {q}T/4 (t = {times[k]:.2f} s, {math.degrees(fr.attrs['angle']):+.1f} deg)", fontsize=8)
+        ax.set_xlim(cog[0] - size, cog[0] + size)
+        ax.set_ylim(cog[1] - 0.6 * size, cog[1] + 0.6 * size)
+        ax.set_aspect("equal")
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+    return True

@@ -1,0 +1,141 @@
+"""Floating bodies: geometry and mass properties, the rigid-motion integrator, hydrostatics of a heeled box."""
+
+import math
+import os
+
+import numpy as np
+import pytest
+
+from conftest import CASES
+from mps_warp.analysis import hydrostatic_heel_moment
+from mps_warp.body import RigidBody, integrate, polygon_moments
+from mps_warp.case import load_case
+from mps_warp.errors import CaseError
+from mps_warp.geometry import FLUID, build_particles
+from mps_warp.solver import Solver
+
+HEEL = os.path.join(CASES, "static_heel.toml")
+
+
+def test_polygon_moments_of_a_box_and_a_triangle():
+    box = np.array([[1.0, 2.0], [1.3, 2.0], [1.3, 2.1], [1.0, 2.1]])
+    area, c, polar = polygon_moments(box)
+    assert area == pytest.approx(0.03) and c == pytest.approx([1.15, 2.05])
+    assert polar == pytest.approx(0.03 * (0.3**2 + 0.1**2) / 12)
+    area, c, polar = polygon_moments(box[::-1])  # clockwise gives the same
+    assert area == pytest.approx(0.03) and polar == pytest.approx(0.03 * (0.3**2 + 0.1**2) / 12)
+    tri = np.array([[0.0, 0.0], [3.0, 0.0], [0.0, 3.0]])
+    area, c, _ = polygon_moments(tri)
+    assert area == pytest.approx(4.5) and c == pytest.approx([1.0, 1.0])
+
+
+def test_heel_moment_is_the_wall_sided_formula():
+    """Buoyancy moment of the half-immersed box turned about a cog on the waterline: GZ = sin(t) (GM + BM/2 tan^2 t)
+    (wall-sided, exact while neither the deck nor the keel crosses the water)."""
+    b, d, kg = 0.3, 0.05, 0.05
+    box = np.array([[-b / 2, -d], [b / 2, -d], [b / 2, d], [-b / 2, d]])
+    rho, g = 1000.0, 9.8
+    volume = b * d
+    bm = b**2 / (12 * d)
+    gm = d / 2 + bm - kg
+    for deg in (2.0, 10.0, 15.0):
+        t = math.radians(deg)
+        force, moment = hydrostatic_heel_moment(box, (0.0, 0.0), t, 0.0, rho, g)
+        assert force == pytest.approx(rho * g * volume)
+        assert moment == pytest.approx(-rho * g * volume * math.sin(t) * (gm + 0.5 * bm * math.tan(t) ** 2), rel=1e-9)
+
+
+def _free_body(inertia=2.0):
+    case = load_case(HEEL, ["body[0].roll=free", "body[0].angle=0"])
+    p = build_particles(case)
+    body = RigidBody(p.bodies[0], p.body_index[0], case.physics.gravity, "cpu")
+    body.inertia = inertia
+    return body
+
+
+def test_leapfrog_against_the_analytic_oscillator():
+    """I theta'' = -k theta from theta0 = 0.1 rad at rest: period 2 pi sqrt(I/k) and energy kept (second order)."""
+    k, inertia = 50.0, 2.0
+    exact = 2 * math.pi * math.sqrt(inertia / k)
+    errors = []
+    for n in (50, 100):
+        body = _free_body(inertia)
+        body.q[2] = body.q0[2] = 0.1
+        rows = integrate(body, lambda a: -k * a, exact / n, 10 * n)
+        t, angle, omega = rows.T
+        down = np.flatnonzero((angle[:-1] > 0) & (angle[1:] <= 0))
+        crossings = t[down] - angle[down] * (t[down + 1] - t[down]) / (angle[down + 1] - angle[down])
+        period = float(np.mean(np.diff(crossings)))
+        errors.append(abs(period / exact - 1))
+        energy = 0.5 * inertia * omega**2 + 0.5 * k * angle**2
+        assert np.ptp(energy) / energy[0] < 40.0 / n**2  # bounded, shrinks as dt^2
+        assert abs(angle).max() == pytest.approx(0.1, rel=5.0 / n**2)
+    assert errors[0] < 2e-3 and errors[1] < errors[0] / 3  # second order
+
+
+def test_fixed_and_prescribed_degrees_of_freedom():
+    body = _free_body()
+    body.modes = ("prescribed", "fixed", "prescribed")
+    body.amplitude = np.array([0.02, 0.0, math.radians(5.0)])
+    body.period = 0.5
+    rows = integrate(body, lambda a: 1.0e3, 0.001, 250)
+    t = rows[:, 0]
+    assert body.q[1] == body.q0[1]
+    assert rows[:, 1] == pytest.approx(math.radians(5.0) * np.sin(2 * np.pi * t / 0.5), abs=1e-12)
+    assert body.q[0] == pytest.approx(body.q0[0] + 0.02 * math.sin(2 * math.pi * t[-1] / 0.5))
+
+
+def test_body_geometry_clears_the_water_and_checks_the_tank():
+    case = load_case(HEEL, ["body[0].angle=0"])
+    p = build_particles(case)
+    b = p.bodies[0]
+    assert b.mass == 15.0 and b.inertia == 0.262 and b.cog == pytest.approx([0.5, 0.3])
+    fluid = p.x[p.kind == FLUID, :2]
+    body = p.x[p.body_index[0], :2]
+    gap = np.min(np.linalg.norm(fluid[:, None, :] - body[None, ::7, :], axis=2))
+    assert gap > 0.49 * case.spacing  # no water inside the body or closer than half a spacing
+    inside = (np.abs(fluid[:, 0] - 0.5) < 0.14) & (np.abs(fluid[:, 1] - 0.3) < 0.04)
+    assert not inside.any()
+    with pytest.raises(CaseError, match="outside the tank"):
+        build_particles(load_case(HEEL, ["body[0].center=[0.1,0.3]"]))
+    with pytest.raises(CaseError, match="mass"):
+        build_particles(load_case(HEEL, ["body[0].mass=0.0"]))
+    with pytest.raises(CaseError, match="whole multiple"):
+        build_particles(load_case(HEEL, ["body[0].width=0.305"]))
+
+
+def _mean_over_last_half(case, device):
+    s = Solver(case, device)
+    rows = []
+    while s.time < case.time.end - 1e-9:
+        rows.append(s.step().bodies[0])
+    rows = np.array(rows)
+    return s, rows, rows[len(rows) // 2:].mean(axis=0)
+
+
+def test_static_heel_restoring_moment(device):
+    """The box held at 10 degrees in still water (l0 = 0.01 m, draft 5 spacings): the fluid's moment about the cog
+    against hydrostatics. Resolution study (docs/bodies.md): at 5 / 15 deg the error is +19 / +8 % at l0 = 0.01 m;
+    the buoyancy is 3-5 % low. Tolerance: moment within 20 %, buoyancy within 8 %."""
+    case = load_case(HEEL, ["body[0].angle=10"])
+    s, rows, mean = _mean_over_last_half(case, device)
+    b = s.bodies[0]
+    force, moment = hydrostatic_heel_moment(b.geometry.polygon, b.geometry.cog, b.geometry.angle, 0.3, 1000.0, 9.8)
+    print(f"\nstatic heel 10 deg on {device}: buoyancy {mean[7]:.2f} N/m (hydrostatics {force:.2f}), moment "
+          f"{mean[9]:.3f} N m/m (hydrostatics {moment:.3f})")
+    assert mean[7] == pytest.approx(force, rel=0.08)
+    assert mean[9] == pytest.approx(moment, rel=0.20)
+    assert np.all(rows[:, 2] == rows[0, 2])  # held
+
+
+def test_upright_neutral_box_stays_put(device):
+    """Neutrally buoyant (15 kg/m, draft 0.05 m), symmetric and upright, free in surge, heave and roll."""
+    case = load_case(HEEL, ["body[0].angle=0", "body[0].roll=free", "body[0].heave=free", "body[0].surge=free",
+                            "time.end=0.4"])
+    s, rows, _ = _mean_over_last_half(case, device)
+    l0 = case.spacing
+    print(f"\nupright box on {device}: max |angle| {np.degrees(np.abs(rows[:, 2]).max()):.3f} deg, drift "
+          f"x {np.abs(rows[:, 0] - 0.5).max() / l0:.3f} l0, y {np.abs(rows[:, 1] - 0.3).max() / l0:.3f} l0")
+    assert np.degrees(np.abs(rows[:, 2]).max()) < 0.5
+    assert np.abs(rows[:, 0] - 0.5).max() < 0.1 * l0
+    assert np.abs(rows[:, 1] - 0.3).max() < 0.5 * l0
