@@ -105,7 +105,7 @@ SECTIONS: dict[str, tuple[str, list[Key]]] = {
            low=0.0, high=1.0, low_open=True, high_open=True),
         _k("max_iterations", "int", 2000, "Conjugate-gradient iteration cap; reaching it stops the run.", "",
            low=1),
-        _k("preconditioner", "str", "jacobi", "Preconditioner of the conjugate gradients: 'jacobi' (diagonal) or "
+        _k("preconditioner", "str", "multigrid", "Preconditioner of the conjugate gradients: 'jacobi' (diagonal) or "
            "'multigrid' (aggregation V-cycle over a grid of 2 l0 cells, coarse operators R A P; a few times fewer "
            "iterations, nearly independent of the depth: docs/numerics.md, bench/NOTES.md).",
            choices=("jacobi", "multigrid")),
