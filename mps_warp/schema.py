@@ -218,7 +218,7 @@ LIST_SECTIONS["body"] = (
         _k("amplitude", "vector", [0.0, 0.0, 0.0], "Prescribed motion: amplitudes of surge [m], heave [m] and "
            "roll [deg].", "", length=3),
         _k("period", "float", 1.0, "Prescribed motion: its period.", "s", low=0.0, low_open=True),
-        _k("window", "float", 3.0, "Snapshots: the particles within this many body sizes of the centre are "
+        _k("window", "float", 1.0, "Snapshots: the particles within this many body sizes of the centre are "
            "written to results.h5 bodies/<name>/frames at every output frame (for the report's pictures); 0: "
            "none.", "", low=0.0),
     ])

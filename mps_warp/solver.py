@@ -103,7 +103,8 @@ class Solver:
         self.state = ParticleState.from_particles(self.particles, self.device)
         self.nlist = NeighbourList(count, self.list_radius, int(self.lattice.lattice_neighbours * 1.3) + 8,
                                    self.particles.lower, self.particles.upper, self.device)
-        self.pressure = PressureSolver(case, self.lattice, count, self.device, self.weight_kind)
+        self.pressure = PressureSolver(case, self.lattice, count, self.device, self.weight_kind,
+                                       lower=self.particles.lower, upper=self.particles.upper)
         self.gravity = wp.vec3(*case.physics.gravity, 0.0)
         self.g = float(math.hypot(*case.physics.gravity))
         zeros3 = lambda: wp.zeros(count, dtype=wp.vec3, device=self.device)  # noqa: E731

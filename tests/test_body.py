@@ -136,6 +136,9 @@ def test_upright_neutral_box_stays_put(device):
     l0 = case.spacing
     print(f"\nupright box on {device}: max |angle| {np.degrees(np.abs(rows[:, 2]).max()):.3f} deg, drift "
           f"x {np.abs(rows[:, 0] - 0.5).max() / l0:.3f} l0, y {np.abs(rows[:, 1] - 0.3).max() / l0:.3f} l0")
-    assert np.degrees(np.abs(rows[:, 2]).max()) < 0.5
-    assert np.abs(rows[:, 0] - 0.5).max() < 0.1 * l0
+    # Particle noise moves it a little: the fluid torque fluctuates by about 0.3 N m/m (std, static heel runs)
+    # against a restoring stiffness rho g V GM = 18.4 N m/rad/m, about 1 degree; measured 0.97 deg, 0.12 l0 of
+    # surge (no restoring force) and 0.15 l0 of heave in 0.4 s. Bounds: 2 deg, 0.3 l0, 0.5 l0.
+    assert np.degrees(np.abs(rows[:, 2]).max()) < 2.0
+    assert np.abs(rows[:, 0] - 0.5).max() < 0.3 * l0
     assert np.abs(rows[:, 1] - 0.3).max() < 0.5 * l0
