@@ -1,9 +1,13 @@
 """Rigid floating bodies: geometry and mass properties from the case, the rigid motion, the fluid's force.
 
-A body is a polygon filled with particles on the lattice (upright): its outer layer is WALL (in the PPE),
-the next layers DUMMY (they complete the supports of the hull and of the fluid next to it), deeper sites are
-left out. The body is then turned by its initial angle about its centre of gravity; fluid sites it covers, or
-closer than half a spacing to its outline, are removed.
+A body is a polygon filled with particles on the fluid's lattice (upright): its outer layer is WALL (in the
+PPE), the next layers DUMMY (they complete the supports of the hull and of the fluid next to it), deeper sites
+are left out. A box whose faces fall between lattice lines (the paper's box: draft 0.05 m = 12.5 spacings of
+0.004 m) is moved by half a spacing onto the lattice, since a half-spacing gap to the water would leave the
+hull's number density short and its particles flagged as free surface; the whole body moves, its centre of
+gravity with it (the body itself is unchanged, only its place in the tank, by at most l0/2 per axis), and the
+move is reported (`shift`). The body is then turned by its initial angle about its centre of
+gravity; fluid sites inside it, or closer than 0.75 spacings to one of its particles, are removed.
 
 Motion (per degree of freedom q = surge x, heave y, roll theta of the centre of gravity): leapfrog, second
 order for a fixed step. The step from t to t + dt first drifts q(t + dt) = q(t) + dt u, with u the velocity at
@@ -103,6 +107,7 @@ class BodyGeometry:
     inertia: float  # kg m^2/m about the cog
     area: float  # m^2
     spec: object = field(repr=False, default=None)
+    shift: np.ndarray = field(default_factory=lambda: np.zeros(2))  # how far the box moved onto the lattice [m]
 
     def covered_polygon(self) -> np.ndarray:
         """The outline at the initial angle."""
@@ -118,10 +123,16 @@ def build_body(spec, index: int, l0: float, dummy_layers: int, fluid_density: fl
     lo, hi = poly.min(axis=0), poly.max(axis=0)
     from .geometry import cells, inside_polygon
 
-    if spec.shape == "box":  # its own lattice, aligned with its faces (the box need not sit on the fluid's)
+    shift = np.zeros(2)
+    if spec.shape == "box":  # on the fluid's lattice: a face between two lattice lines moves down/left by l0/2
         nx, ny = cells(spec.width, l0, f"{where}.width"), cells(spec.height, l0, f"{where}.height")
+        first = np.floor(lo / l0 + 1e-9).astype(int)  # lattice cell of the first column and row
+        shift = first * l0 - lo
+        shift[np.abs(shift) < 1e-9 * l0] = 0.0
         I, J = np.meshgrid(np.arange(-1, nx + 1), np.arange(-1, ny + 1), indexing="ij")
-        X, Y = lo[0] + (I + 0.5) * l0, lo[1] + (J + 0.5) * l0
+        X, Y = (first[0] + I + 0.5) * l0, (first[1] + J + 0.5) * l0
+        poly = poly + shift
+        area, centroid, polar = polygon_moments(poly)
     else:
         X, Y = from_lattice(lo[0] - l0, hi[0] + l0, lo[1] - l0, hi[1] + l0)
 
@@ -142,7 +153,7 @@ def build_body(spec, index: int, l0: float, dummy_layers: int, fluid_density: fl
     if spec.mass > 0 and spec.density > 0 and abs(spec.density * area - spec.mass) > 1e-6 * spec.mass:
         raise CaseError(f"{where}: mass = {spec.mass:g} kg/m and density x area = {spec.density * area:g} kg/m "
                         f"disagree; give one of them")
-    cog = centroid if spec.cog is None else np.asarray(spec.cog, dtype=float)
+    cog = centroid if spec.cog is None else np.asarray(spec.cog, dtype=float) + shift  # moves with the body
     # a uniform body of this mass: polar moment about the centroid, moved to the cog (parallel axes)
     inertia = spec.inertia if spec.inertia > 0 else mass * (polar / area + float(np.sum((cog - centroid) ** 2)))
     angle = math.radians(spec.angle)
@@ -152,7 +163,7 @@ def build_body(spec, index: int, l0: float, dummy_layers: int, fluid_density: fl
     if not 0.0 < ratio < 100:
         raise CaseError(f"{where}: mass / (fluid density x area) = {ratio:.3g} is out of range (0, 100)")
     return BodyGeometry(body_name(spec, index), x, kind, rest, poly, cog, angle, float(mass), float(inertia),
-                        area, spec)
+                        area, spec, shift)
 
 
 class RigidBody:

@@ -201,8 +201,10 @@ def _build_bodies(case, dummy_layers: int, X, Y, solid, water) -> list:
             if cKDTree(other.x).query(b.x)[0].min() < 0.75 * l0:
                 raise CaseError(f"{where} overlaps body {other.name}")
         covered = b.covered_polygon()
-        near = inside_polygon(X, Y, covered) | (distance_to_outline(X, Y, covered) < 0.5 * l0 * (1 - 1e-6))
-        water &= ~near
+        candidates = water & (distance_to_outline(X, Y, covered) < 2 * l0)
+        near = np.zeros_like(water)
+        near[candidates] = cKDTree(b.x).query(np.stack([X[candidates], Y[candidates]], axis=1))[0] < 0.75 * l0
+        water &= ~(near | inside_polygon(X, Y, covered))
         bodies.append(b)
     return bodies
 

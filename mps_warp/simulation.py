@@ -6,6 +6,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import warp as wp
 
 from .errors import CaseError, SimulationError
@@ -80,6 +81,11 @@ def run_case(case, device=None, out: str | Path | None = None, progress: bool = 
     log(f"mps-warp: {case.case.name}: {solver.particles.count:,} particles "
         f"({', '.join(f'{n:,} {k}' for k, n in solver.particles.counts().items())}) on {device}; "
         f"dt = {case.time.dt:g} s, end = {case.time.end:g} s; stages: {', '.join(solver.stage_names)}")
+    for b in solver.bodies:
+        if np.any(b.geometry.shift != 0):
+            dx, dy = 1000 * b.geometry.shift
+            log(f"mps-warp: body {b.name}: its faces lie between lattice lines; moved by ({dx:+.2f}, {dy:+.2f}) mm onto "
+                f"the lattice, with its centre of gravity")
     log(f"mps-warp: output in {folder}")
     bar = _progress_bar(case.time.end, progress)
     interval = case.output.frame_interval
