@@ -13,9 +13,11 @@ mkdir -p "$OUT"
 export PYTHONPATH=${PYTHONPATH:-}:$PWD
 ln -sfn ../kernels mps_warp/kernels
 nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader >> "$OUT/device.txt"
-run_case() {  # name, case file, time limit
-  timeout "$3" python3 -m mps_warp run "$2" --device cuda --out "$OUT/$1" --set output.vtk=false --no-progress 2>&1 \
-    | grep -v Warning | tail -5 | tee "$OUT/$1.txt"
+run_case() {  # name, case file, time limit. Output under /tmp, a trimmed copy in $OUT (a 33 MB results.h5 with
+  # body snapshots did not come back: files over the return limit are left out).
+  timeout "$3" python3 -m mps_warp run "$2" --device cuda --out "/tmp/runs/$1" --set output.vtk=false --no-progress \
+    2>&1 | grep -v Warning | tail -5 | tee "$OUT/$1.txt"
+  python3 bench/trim_results.py "/tmp/runs/$1/results.h5" "$OUT/$1.h5"
 }
 for what in "$@"; do
   case $what in

@@ -1,8 +1,7 @@
 """Floating-body report (part of `mps-warp report RUN_DIR`).
 
-Roll decay (no wavemaker): the damped period, the mean time between successive up-crossings of the angle
-through its mean, and the logarithmic decrement, the mean of ln(theta_k / theta_k+1) over successive
-positive peaks; a PNG of the angle against time.
+Roll decay (no wavemaker): the damped period and the logarithmic decrement from the turning points of the
+angle (`decay_figures`); a PNG of the angle against time.
 In waves (a regular wavemaker): the roll angle and the buoyancy restoring moment M_B (the pressure torque
 about the centre of gravity) phase-averaged over the whole wave periods of the steady window at the body
 (opening when the ramped wave has reached it, t_ramp + x / c_g + T, closing at the first reflection from the
@@ -19,37 +18,55 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from .report import smooth, zero_upcrossings
+from .report import smooth
 
 
 @dataclass
 class DecayFigures:
     period: float  # damped period [s]
     decrement: float  # logarithmic decrement
-    peaks: np.ndarray  # (k, 2): time and angle [rad] of the positive peaks
-    first_peak: float  # largest angle [rad]
+    extrema: np.ndarray  # (k, 2): time and angle [rad] of the turning points, the release included
+    mean: float  # the level the angle settles to [rad]
 
     def text(self) -> str:
-        return (f"damped period {self.period:.4f} s, logarithmic decrement {self.decrement:.4f} over "
-                f"{len(self.peaks)} positive peaks (first {math.degrees(self.first_peak):.2f} deg)")
+        return (f"damped period {self.period:.4f} s, logarithmic decrement {self.decrement:.4f} from "
+                f"{len(self.extrema)} turning points (release at {math.degrees(self.extrema[0, 1]):.2f} deg, "
+                f"settling at {math.degrees(self.mean):+.2f} deg)")
 
 
-def decay_figures(t: np.ndarray, angle: np.ndarray) -> DecayFigures:
-    """Damped period and logarithmic decrement of a decaying oscillation (see the module's docstring)."""
-    signal = smooth(t, angle, 0.005 * (t[-1] - t[0]))
-    up = zero_upcrossings(t, signal - 0.0)
-    period = float(np.mean(np.diff(up))) if len(up) > 1 else float("nan")
-    peaks = []
-    for a, b in zip(np.concatenate([[t[0]], up]), np.concatenate([up, [t[-1]]])):
-        sel = (t >= a) & (t < b)
-        if sel.sum() > 2 and signal[sel].max() > 0:
-            k = np.argmax(np.where(sel, signal, -np.inf))
-            if 0 < k < len(t) - 1:
-                peaks.append((t[k], signal[k]))
-    peaks = np.array(peaks) if peaks else np.zeros((0, 2))
-    ratios = peaks[:-1, 1] / peaks[1:, 1] if len(peaks) > 1 else np.array([])
-    decrement = float(np.mean(np.log(ratios[ratios > 0]))) if len(ratios) else float("nan")
-    return DecayFigures(period, decrement, peaks, float(np.max(angle)))
+def decay_figures(t: np.ndarray, angle: np.ndarray, smoothing: float = 0.02) -> DecayFigures:
+    """Damped period and logarithmic decrement of a decaying oscillation released from rest.
+
+    Turning points: the release (t[0]) and every sign change of the slope of the angle smoothed over
+    `smoothing` seconds whose swing from the previous turning point is at least 5 % of the first swing (particle
+    noise makes small wiggles). The angle settles to `mean`: from the last three turning points, taken as a
+geometric sequence about it (exact for a damped sinusoid), or the average over the last quarter. Period:
+    twice the mean time between successive turning points; decrement: twice the mean of ln(|a_k - mean| /
+    |a_k+1 - mean|) over successive turning points (a damped sinusoid gives its exact log decrement)."""
+    signal = smooth(t, angle, smoothing)
+    mean = float(np.mean(angle[t >= t[0] + 0.75 * (t[-1] - t[0])]))
+    slope = np.diff(signal)
+    turns = [0] + list(np.flatnonzero(np.sign(slope[:-1]) * np.sign(slope[1:]) < 0) + 1)
+    kept = [turns[0]]
+    first_swing = None
+    for k in turns[1:]:
+        swing = abs(signal[k] - signal[kept[-1]])
+        if first_swing is None:
+            first_swing = swing
+        if swing >= 0.05 * first_swing and np.sign(signal[k] - mean) != np.sign(signal[kept[-1]] - mean):
+            kept.append(k)
+    ext = np.stack([t[kept], signal[kept]], axis=1)
+    ext[0, 1] = angle[0]
+    if len(ext) >= 3:  # a_k - mean = A (-r)^k: the level from three successive turning points
+        a0, a1, a2 = ext[-3:, 1]
+        if abs(a0 + a2 - 2 * a1) > 1e-12:
+            mean = float((a0 * a2 - a1 * a1) / (a0 + a2 - 2 * a1))
+    if len(ext) < 2:
+        return DecayFigures(float("nan"), float("nan"), ext, mean)
+    period = 2.0 * float(np.mean(np.diff(ext[:, 0])))
+    amplitude = np.abs(ext[:, 1] - mean)
+    decrement = 2.0 * float(np.mean(np.log(amplitude[:-1] / amplitude[1:])))
+    return DecayFigures(period, decrement, ext, mean)
 
 
 def phase_average(t: np.ndarray, values: np.ndarray, period: float, window: tuple[float, float], bins: int = 40):
@@ -127,8 +144,8 @@ def _plot_decay(png, t, angle, d: DecayFigures):
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(8, 3))
     ax.plot(t, np.degrees(angle), lw=0.9)
-    if len(d.peaks):
-        ax.plot(d.peaks[:, 0], np.degrees(d.peaks[:, 1]), "o", ms=4)
+    ax.plot(d.extrema[:, 0], np.degrees(d.extrema[:, 1]), "o", ms=4)
+    ax.axhline(math.degrees(d.mean), color="0.6", lw=0.7)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("roll [deg]")
     ax.set_title(f"roll decay: T_d = {d.period:.3f} s, log decrement {d.decrement:.3f}", fontsize=9)

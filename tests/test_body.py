@@ -142,3 +142,44 @@ def test_upright_neutral_box_stays_put(device):
     assert np.degrees(np.abs(rows[:, 2]).max()) < 2.0
     assert np.abs(rows[:, 0] - 0.5).max() < 0.3 * l0
     assert np.abs(rows[:, 1] - 0.3).max() < 0.5 * l0
+
+
+def test_decay_figures_of_a_damped_sinusoid():
+    from mps_warp.body_report import decay_figures
+
+    t = np.linspace(0.0, 5.0, 5001)
+    period, decrement, level = 0.9, 0.3, 0.01
+    omega = 2 * np.pi / period
+    angle = 0.26 * np.exp(-decrement / period * t) * np.cos(omega * t) + level
+    d = decay_figures(t, angle)
+    assert d.period == pytest.approx(period, rel=2e-3)
+    assert d.decrement == pytest.approx(decrement, rel=2e-3)
+    assert d.mean == pytest.approx(level, abs=1e-6)
+
+
+DECAY = {}
+
+
+def test_roll_decay_at_a_coarse_spacing(device):
+    """cases/roll_decay_coarse.toml (l0 = 0.02 m, draft 2.5 spacings, 2 s): the angle decays with a finite period,
+    the same on every device. Hydrostatics alone (no added inertia) gives 2 pi sqrt(I / (rho g V GM)) = 0.75 s;
+    added inertia lengthens it. Measured on the CPU: period 1.19 s, log decrement 1.75 (heavily damped at this
+    resolution), settling at +2 deg (particle noise at a 2.5-spacing draft)."""
+    from mps_warp.body_report import decay_figures
+
+    case = load_case(os.path.join(CASES, "roll_decay_coarse.toml"))
+    s = Solver(case, device)
+    rows = []
+    while s.time < case.time.end - 1e-9:
+        info = s.step()
+        rows.append((info.time, info.bodies[0][2]))
+    t, angle = np.array(rows).T
+    d = decay_figures(t, angle)
+    print(f"\nroll decay on {device}: {d.text()}")
+    first = abs(angle[0] - d.mean)
+    assert np.all(np.abs(angle[t > 1.0] - d.mean) < 0.5 * first)  # it decays
+    assert 0.6 < d.period < 1.6 and d.decrement > 0
+    DECAY[device] = d
+    if device != "cpu" and "cpu" in DECAY:  # repeatable across devices
+        assert d.period == pytest.approx(DECAY["cpu"].period, rel=0.05)
+        assert d.decrement == pytest.approx(DECAY["cpu"].decrement, rel=0.2)
