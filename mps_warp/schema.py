@@ -147,6 +147,10 @@ SECTIONS: dict[str, tuple[str, list[Key]]] = {
         _k("width", "float", REQUIRED, "Inner width.", "m", low=0.0, low_open=True),
         _k("height", "float", REQUIRED, "Inner height of the side walls.", "m", low=0.0, low_open=True),
         _k("closed_top", "bool", False, "Add a lid at y = height.", ""),
+        _k("sway_amplitude", "float", 0.0, "Sloshing: the whole tank sways horizontally, X(t) = A sin(2 pi t / "
+           "sway_period); solved in the tank's frame, where the water feels the extra acceleration -X''(t). "
+           "Positions and velocities in the output are relative to the tank.", "m", low=0.0),
+        _k("sway_period", "float", 1.0, "Period of the sway.", "s", low=0.0, low_open=True),
     ]),
     "beach": ("A plane sloped beach at the right end of the tank, made of wall and dummy particles.", [
         _k("enabled", "bool", False, "Build the beach.", ""),

@@ -197,6 +197,8 @@ class Solver:
             torque = b.particle_torque.numpy().astype(np.float64).sum(axis=0)
             b.force = force[:2]
             b.torque_pressure, b.torque = float(torque[0]), float(torque[1])
+            frame = self.frame_gravity(self.time + dt)
+            b.gravity = np.array([frame[0], frame[1]], dtype=float)
             b.kick(dt)
 
     def gauges(self, dt):
@@ -216,7 +218,15 @@ class Solver:
 
     def predictor(self, dt):
         s = self.state
-        self._launch(ik.predict, [s.kind, self.acc, self.gravity, dt, s.x, s.v])
+        self._launch(ik.predict, [s.kind, self.acc, self.frame_gravity(self.time + 0.5 * dt), dt, s.x, s.v])
+
+    def frame_gravity(self, t: float) -> wp.vec3:
+        """Gravity in the tank's frame: g, minus the acceleration of a swaying tank (tank.sway_amplitude)."""
+        tank = self.case.tank
+        if tank.sway_amplitude == 0:
+            return self.gravity
+        omega = 2 * math.pi / tank.sway_period
+        return wp.vec3(self.gravity[0] + tank.sway_amplitude * omega**2 * math.sin(omega * t), self.gravity[1], 0.0)
 
     def density(self, dt):
         s, nl, L = self.state, self.nlist, self.lattice
@@ -351,8 +361,26 @@ class Solver:
             if not np.all(np.isfinite(row)):
                 raise SimulationError(f"{where}: body {b.name} has a non-finite pose or force: {row}",
                                       step=self.step_count, time=self.time)
+            self._check_body_clear(b, where)
         return StepInfo(self.step_count, self.time, dt, solve.iterations, solve.residual, self.max_speed,
                         surface, _time.perf_counter() - self._started, gauges, paddle, bodies)
+
+    def _check_body_clear(self, b, where: str) -> None:
+        """Stop when a body's outline comes within a spacing of the tank's bottom or side walls: contact between
+        a body and a wall is not modelled (the beach is not checked)."""
+        from .body import rotate
+
+        g = b.geometry
+        outline = b.q[:2] + rotate(g.polygon - g.cog, b.q[2])
+        l0, tank = self.case.spacing, self.case.tank
+        gaps = {"bottom": outline[:, 1].min(), "left wall": outline[:, 0].min(),
+                "right wall": tank.width - outline[:, 0].max()}
+        wall, gap = min(gaps.items(), key=lambda item: item[1])
+        if gap < l0:
+            raise SimulationError(
+                f"{where}: body {b.name} reached the tank's {wall} (gap {gap / l0:.2f} l0, cog at ({b.q[0]:.4g}, "
+                f"{b.q[1]:.4g}) m, angle {math.degrees(b.q[2]):.3g} deg): contact between bodies and walls is not "
+                f"modelled", step=self.step_count, time=self.time)
 
     def _describe_bad(self) -> str:
         x = self.state.x.numpy()

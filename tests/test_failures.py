@@ -1,0 +1,78 @@
+"""Blow-up diagnosis (issue 6): each failure stops the step with a message naming the step, time, what failed
+and where; the state from before the failed step can be put back."""
+
+import math
+import os
+
+import numpy as np
+import pytest
+import warp as wp
+
+from conftest import CASES
+from mps_warp.case import load_case
+from mps_warp.errors import SimulationError
+from mps_warp.geometry import FLUID
+from mps_warp.solver import Solver
+
+HYDRO = os.path.join(CASES, "hydrostatic.toml")
+
+
+def _solver(device, overrides=()):
+    return Solver(load_case(HYDRO, list(overrides) + ["output.vtk=false"]), device)
+
+
+def _set_particle(s, field, i, value):
+    arr = getattr(s.state, field).numpy()
+    arr[i] = value
+    getattr(s.state, field).assign(wp.array(arr, dtype=getattr(s.state, field).dtype, device="cpu"))
+
+
+def test_non_finite_velocity_is_diagnosed(device):
+    s = _solver(device)
+    s.step()
+    i = int(np.flatnonzero(s.particles.kind == FLUID)[100])
+    _set_particle(s, "v", i, [math.nan, 0.0, 0.0])
+    with pytest.raises(SimulationError) as e:
+        s.step()
+    message = str(e.value)
+    assert "step 2" in message and "non-finite" in message and "particle" in message and "at x = (" in message
+    assert s.restore_last_good() and s.step_count == 1
+
+
+def test_runaway_velocity_stops_before_the_step(device):
+    s = _solver(device)
+    s.step()
+    i = int(np.flatnonzero(s.particles.kind == FLUID)[50])
+    _set_particle(s, "v", i, [0.0, 5.0, 0.0])  # upwards: 0.5 l0 per step, above half the skin (0.25 l0)
+    s.step()  # the health check of this step measures the speed
+    with pytest.raises(SimulationError, match="runaway velocity: max \\|v\\| = .* more than half the neighbour skin"):
+        s.step()
+
+
+def test_particle_out_of_the_domain_is_named(device):
+    s = _solver(device)
+    s.step()
+    i = int(np.flatnonzero(s.particles.kind == FLUID)[7])
+    _set_particle(s, "x", i, [50.0, 0.2, 0.0])
+    with pytest.raises(SimulationError, match=f"particle {i}, left the domain, at x = \\(50"):
+        s.step()
+
+
+def test_body_reaching_the_bottom_stops_the_run(device):
+    """Contact between a body and a wall is not modelled: a heavy body sinking onto the bottom stops the run."""
+    case = load_case(os.path.join(CASES, "static_heel.toml"),
+                     ["body[0].angle=0", "body[0].center=[0.5,0.075]", "body[0].heave=free", "body[0].mass=300.0",
+                      "body[0].inertia=0.0", "time.end=0.5", "output.vtk=false"])
+    s = Solver(case, device)
+    with pytest.raises(SimulationError, match="body box reached the tank's bottom"):
+        while s.time < case.time.end - 1e-9:
+            s.step()
+
+
+def test_sway_adds_the_frame_acceleration():
+    case = load_case(os.path.join(CASES, "extreme", "sloshing_resonant.toml"))
+    s = Solver(case, "cpu")
+    omega = 2 * math.pi / 1.082
+    g = s.frame_gravity(0.2)
+    assert g[0] == pytest.approx(0.01 * omega**2 * math.sin(omega * 0.2), rel=1e-6)
+    assert g[1] == pytest.approx(-9.81, rel=1e-6)
