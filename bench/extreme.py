@@ -6,8 +6,8 @@ Each run either completes or stops with the solver's diagnosis (SimulationError:
 CG not converging, a particle out of the domain, a body at a wall) or is refused before it starts (CaseError,
 e.g. a time step above the Courant limit). Figures per run:
 - max |v|: the largest fluid speed over the run, and the Courant number dt max|v| / l0 it gives at the case's dt;
-- through walls: fluid particles found outside the tank's inner rectangle (x < 0, x > width, y < 0) at any
-  sampled step (sampled every 10 steps);
+- through walls: fluid particles found outside the tank's inner rectangle (x < the piston's face, x > width,
+  y < 0) at any sampled step (sampled every 10 steps);
 - volume: the change of the fluid's volume estimated from the number density, V ~ N l0^2 n0 / <n>, the mean over
   fluid particles not on the free surface, last sample against the first;
 - peak wall pressure (dam-break impact): the largest pressure of a wall particle of the right wall.
@@ -40,14 +40,17 @@ RUNS = [  # name, case file, overrides, what it checks
     ("body_30deg", f"{EXTREME}/body_30deg.toml", [], "body released at 30 deg"),
     ("body_light", f"{EXTREME}/body_light.toml", [], "body at 1/3 of its displacement"),
     ("body_heavy", f"{EXTREME}/body_heavy.toml", [], "body at 3x its displacement"),
-    ("dt_at_limit", f"{CASES}/hydrostatic.toml", ["time.dt=0.002"], "dt = courant l0 / velocity_scale"),
-    ("dt_above_limit", f"{CASES}/hydrostatic.toml", ["time.dt=0.0025"], "dt 25 % above the Courant limit"),
-    ("dt_above_limit_forced", f"{CASES}/hydrostatic.toml", ["time.dt=0.004", "time.courant=0.5"],
-     "dt = 0.004 s (dt sqrt(g/l0) = 0.13), the check loosened"),
+    ("dt_at_limit", f"{CASES}/hydrostatic.toml", ["time.dt=0.00127"], "dt at the gravity-number limit (0.04)"),
+    ("dt_above_limit", f"{CASES}/hydrostatic.toml", ["time.dt=0.002"],
+     "dt = 2 ms: at the Courant limit, above the gravity-number limit"),
+    ("dt_above_limit_forced", f"{CASES}/hydrostatic.toml", ["time.dt=0.002", "time.gravity_number=0.1"],
+     "dt = 2 ms (dt sqrt(g/l0) = 0.063), the gravity check loosened"),
     ("gamma_0", f"{CASES}/hydrostatic.toml", ["ppe.gamma=0.0"], "mixed source without its density term"),
     ("gamma_1", f"{CASES}/hydrostatic.toml", ["ppe.gamma=1.0"], "mixed source = density source (9)"),
     ("inviscid", f"{CASES}/dam_break.toml", ["physics.viscosity=0.0"], "no viscosity"),
-    ("viscous", f"{CASES}/dam_break.toml", ["physics.viscosity=0.01"], "nu = 1e-2 m^2/s (10^4 x water)"),
+    ("viscous", f"{CASES}/dam_break.toml", ["physics.viscosity=0.01"], "nu = 1e-2 m^2/s (10^4 x water), dt as shipped"),
+    ("viscous_dt", f"{CASES}/dam_break.toml", ["physics.viscosity=0.01", "time.dt=0.0003"],
+     "nu = 1e-2 m^2/s, dt within the diffusion limit"),
     ("coarse", f"{CASES}/dam_break.toml", ["particles.spacing=0.01"], "a / 10"),
     ("fine", f"{CASES}/dam_break.toml", ["particles.spacing=0.0025", "time.dt=0.00025"], "a / 40"),
 ]
@@ -79,7 +82,8 @@ def run_one(name, path, overrides, device):
             row["vmax"] = max(row["vmax"], info.max_velocity)
             if info.step % 10 == 0 or info.step == 1:
                 x = s.state.x.numpy()[fluid]
-                out = (x[:, 0] < 0) | (x[:, 0] > tank.width) | (x[:, 1] < 0)
+                left = s.motion.position(s.time) if s.motion is not None else 0.0  # the piston's face
+                out = (x[:, 0] < left) | (x[:, 0] > tank.width) | (x[:, 1] < 0)
                 row["escaped"] = max(row["escaped"], int(out.sum()))
                 density = interior_density(s, 1.0)
                 first = density if first is None else first

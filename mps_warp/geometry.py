@@ -166,7 +166,9 @@ def build_particles(case) -> Particles:
             parent[dummies_g] = walls_g[nearest]
     pad = (layers + 2) * l0 + stroke_margin(case)
     lower = np.array([-pad, -layers * l0 - 2 * l0, -l0])
-    top = tank.height + layers * l0 + 2 * l0 if tank.closed_top else 2.0 * tank.height + pad
+    # An open tank's domain reaches 4 tank heights up: spray may fly above the walls (a droplet at 2 heights
+    # stopped the a/40 dam break and the inviscid one, docs/extreme.md), while a blow-up still leaves it fast.
+    top = tank.height + layers * l0 + 2 * l0 if tank.closed_top else 4.0 * tank.height + pad
     upper = np.array([tank.width + layers * l0 + 2 * l0, top, l0])
     return Particles(x=x, kind=kind, parent=parent, group=grp, lower=lower, upper=upper, bodies=bodies,
                      body_index=body_index)

@@ -82,8 +82,8 @@ SECTIONS: dict[str, tuple[str, list[Key]]] = {
            "start positions and used at the predicted ones; must be at least 2 * time.courant.", "l0",
            low=0.0, high=2.0),
     ]),
-    "time": ("Time stepping. The step is checked before the run: dt <= courant * l0 / velocity_scale and "
-             "dt <= diffusion_number * l0^2 / nu.", [
+    "time": ("Time stepping. The step is checked before the run: dt <= courant * l0 / velocity_scale, "
+             "dt <= diffusion_number * l0^2 / nu and dt <= gravity_number * sqrt(l0 / g).", [
         _k("end", "float", REQUIRED, "Simulated end time.", "s", low=0.0, low_open=True),
         _k("dt", "float", REQUIRED, "Time step (the largest one when adaptive).", "s", low=0.0, low_open=True),
         _k("courant", "float", 0.2, "Largest Courant number dt |v| / l0: checked before the run against "
@@ -94,6 +94,10 @@ SECTIONS: dict[str, tuple[str, list[Key]]] = {
            "2 sqrt(g H), the dam-break front speed for a fluid of height H.", "m/s", low=0.0),
         _k("diffusion_number", "float", 0.125, "Largest nu dt / l0^2 allowed.", "", low=0.0, high=1.0,
            low_open=True),
+        _k("gravity_number", "float", 0.04, "Largest dt sqrt(g / l0) allowed (checked before the run; with "
+           "adaptive steps, on time.dt). Measured: still water blew up at 0.063, a coarse wave tank at 0.038; the "
+           "paper runs at 0.02. In very deep water the symmetric gradient needs less (docs/numerics.md).", "",
+           low=0.0, low_open=True),
         _k("adaptive", "bool", False, "Adapt the step to the Courant limit of the current velocity (never above "
            "dt); no check against velocity_scale then.", ""),
     ]),

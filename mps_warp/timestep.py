@@ -1,4 +1,9 @@
-"""Time-step limits: the Courant (CFL) and viscous-diffusion bounds, checked before the run and per step."""
+"""Time-step limits: the Courant (CFL), viscous-diffusion and gravity-number bounds, checked before the run.
+
+The gravity number dt sqrt(g / l0) bounds the step where the Courant check, which only looks at a velocity
+scale, does not: still water (`cases/hydrostatic.toml`, l0 = 0.01 m, velocity_scale 1 m/s) passed the Courant
+check at dt = 2 ms (0.063) and blew up at step 18 (bench/extreme.py, docs/extreme.md); the coarse wave tank
+blew up at 0.038 and ran at 0.019; every shipped case runs at 0.016-0.031 (the paper: 0.02). Default 0.04."""
 
 from __future__ import annotations
 
@@ -21,6 +26,8 @@ def step_limits(case, fluid_height: float) -> dict[str, float]:
     limits = {"courant": case.time.courant * l0 / max(velocity_scale(case, fluid_height), 1e-30)}
     nu = case.physics.viscosity
     limits["diffusion"] = case.time.diffusion_number * l0 * l0 / nu if nu > 0 else math.inf
+    g = math.hypot(*case.physics.gravity) + abs(case.tank.sway_amplitude) * (2 * math.pi / case.tank.sway_period) ** 2
+    limits["gravity"] = case.time.gravity_number * math.sqrt(l0 / g) if g > 0 else math.inf
     return limits
 
 
@@ -41,6 +48,9 @@ def check_time_step(case, fluid_height: float) -> None:
             if name == "courant":
                 why = (f"the Courant limit time.courant * l0 / velocity_scale = {t.courant:g} * "
                        f"{case.particles.spacing:g} / {u:.4g} m/s")
+            elif name == "gravity":
+                why = (f"the gravity-number limit time.gravity_number * sqrt(l0 / g) = {t.gravity_number:g} * "
+                       f"sqrt({case.particles.spacing:g} / {math.hypot(*case.physics.gravity):g})")
             else:
                 why = (f"the diffusion limit time.diffusion_number * l0^2 / nu = {t.diffusion_number:g} * "
                        f"{case.particles.spacing:g}^2 / {case.physics.viscosity:g}")

@@ -76,3 +76,11 @@ def test_sway_adds_the_frame_acceleration():
     g = s.frame_gravity(0.2)
     assert g[0] == pytest.approx(0.01 * omega**2 * math.sin(omega * 0.2), rel=1e-6)
     assert g[1] == pytest.approx(-9.81, rel=1e-6)
+
+
+def test_time_step_above_the_gravity_number_is_refused():
+    """dt = 2 ms passes the Courant check of hydrostatic.toml but blew up at step 18 (docs/extreme.md)."""
+    from mps_warp.errors import CaseError
+
+    with pytest.raises(CaseError, match="above the gravity-number limit"):
+        _solver("cpu", ["time.dt=0.002"])

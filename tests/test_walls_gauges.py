@@ -12,7 +12,7 @@ TANK = """
 spacing = 0.02
 [time]
 end = 0.2
-dt = 0.002
+dt = 0.001
 velocity_scale = 1.0
 [tank]
 width = 1.6
