@@ -91,3 +91,21 @@ def test_restart_needs_a_checkpoint(tmp_path, capsys):
     assert main(["run", "--restart", str(tmp_path)]) == 2
     assert "no checkpoint.h5 there" in capsys.readouterr().err
     assert main(["run", CASE, "--restart", str(tmp_path)]) == 2
+
+
+def test_same_steps_twice_are_identical_on_every_device(device):
+    """Determinism on each device (CUDA included: the dot products and the multigrid sum in a fixed order and
+    the kernels gather, no float atomics): 40 steps of a body in still water, twice, bit for bit."""
+    from mps_warp.case import load_case
+    from mps_warp.solver import Solver
+
+    def run():
+        case = load_case(os.path.join(CASES, "roll_decay_coarse.toml"), ["time.end=0.04"])
+        s = Solver(case, device)
+        rows = [s.step() for _ in range(40)]
+        return s.state.to_numpy(), [(r.cg_iterations, r.cg_residual, r.bodies) for r in rows]
+
+    (a, ra), (b, rb) = run(), run()
+    for key in ("x", "v", "p", "n", "surface"):
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+    assert ra == rb
