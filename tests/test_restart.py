@@ -109,3 +109,29 @@ def test_same_steps_twice_are_identical_on_every_device(device):
     for key in ("x", "v", "p", "n", "surface"):
         np.testing.assert_array_equal(a[key], b[key], err_msg=key)
     assert ra == rb
+
+
+def test_checkpoint_carries_the_bodies(tmp_path):
+    """A checkpoint holds the bodies' motion (pose, half-step velocity, forces): 30 + 30 steps through a
+    checkpoint equal 60 straight, bit for bit, the body's history included."""
+    from mps_warp.case import load_case
+    from mps_warp.checkpoint import load_state, read_checkpoint, write_checkpoint
+    from mps_warp.output import RunOutput
+    from mps_warp.solver import Solver
+
+    case = load_case(os.path.join(CASES, "roll_decay_coarse.toml"), ["output.vtk=false"])
+    straight = Solver(case, "cpu")
+    rows = [straight.step().bodies for _ in range(60)]
+    first = Solver(case, "cpu")
+    out = RunOutput(tmp_path, first, "cpu")
+    for _ in range(30):
+        out.record_step(first.step())
+    write_checkpoint(tmp_path, first, out, next_frame=1.0)
+    out.close("running")
+    case2, attrs, state = read_checkpoint(tmp_path)
+    second = Solver(case2, "cpu")
+    load_state(second, attrs, state)
+    rest = [second.step().bodies for _ in range(30)]
+    assert rest == rows[30:]
+    for key in ("x", "v", "p"):
+        np.testing.assert_array_equal(getattr(second.state, key).numpy(), getattr(straight.state, key).numpy())
