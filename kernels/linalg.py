@@ -86,6 +86,16 @@ def jacobi_restart(
     p[i] = zi
 
 
+@wp.func
+def step_length(dots: wp.array(dtype=Any)):
+    """alpha = r.z / p.Ap (0 when p.Ap is 0)."""
+    pap = dots[PAP]
+    alpha = dots.dtype(0.0)
+    if pap != dots.dtype(0.0):
+        alpha = dots[RZ] / pap
+    return alpha
+
+
 @wp.kernel
 def update_solution(
     dots: wp.array(dtype=Any),
@@ -98,10 +108,7 @@ def update_solution(
 ):
     """alpha = r.z / p.Ap; x += alpha p; r -= alpha Ap; z = D^-1 r."""
     i = wp.tid()
-    pap = dots[PAP]
-    alpha = dots.dtype(0.0)
-    if pap != dots.dtype(0.0):
-        alpha = dots[RZ] / pap
+    alpha = step_length(dots)
     x[i] = x[i] + alpha * p[i]
     ri = r[i] - alpha * ap[i]
     r[i] = ri
@@ -122,10 +129,7 @@ def update_solution_residual(
 ):
     """alpha = r.z / p.Ap; x += alpha p; r -= alpha Ap (z = M r follows, from a preconditioner object)."""
     i = wp.tid()
-    pap = dots[PAP]
-    alpha = dots.dtype(0.0)
-    if pap != dots.dtype(0.0):
-        alpha = dots[RZ] / pap
+    alpha = step_length(dots)
     x[i] = x[i] + alpha * p[i]
     r[i] = r[i] - alpha * ap[i]
 

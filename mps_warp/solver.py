@@ -183,7 +183,8 @@ class Solver:
             b.place(self.state.x, self.state.v)
 
     def body_forces(self, dt):
-        """Pressure (and viscous) reaction of the fluid on each body at the predicted positions, then the kick."""
+        """Pressure (and viscous) force of the fluid on each body's particles at the predicted positions. Launches
+        only: the host reads them with the step's other diagnostics and kicks the bodies (`_kick_bodies`)."""
         s, nl, L, c = self.state, self.nlist, self.lattice, self.case
         volume = c.spacing ** c.physics.dimensions
         viscous = c.physics.density * volume * c.physics.viscosity * L.laplacian_coefficient
@@ -193,11 +194,16 @@ class Solver:
                       inputs=[b.index, s.x, s.v, s.p, s.kind, nl.neighbours, nl.count, L.re_density,
                               self.weight_kind, volume * L.gradient_coefficient, int(self.pressure.dummy_pressure),
                               L.re_laplacian, viscous, cog, b.particle_force, b.particle_torque])
+
+    def _kick_bodies(self, dt) -> None:
+        """At the end of a step: sum each body's particle forces (float64, on the host, deterministic) and kick
+        its free degrees of freedom; the next step's drift uses the new velocity."""
+        frame = self.frame_gravity(self.time)
+        for b in self.bodies:
             force = b.particle_force.numpy().astype(np.float64).sum(axis=0)
             torque = b.particle_torque.numpy().astype(np.float64).sum(axis=0)
             b.force = force[:2]
             b.torque_pressure, b.torque = float(torque[0]), float(torque[1])
-            frame = self.frame_gravity(self.time + dt)
             b.gravity = np.array([frame[0], frame[1]], dtype=float)
             b.kick(dt)
 
@@ -356,6 +362,7 @@ class Solver:
             top = self.gauge_top.numpy().astype(float)
             gauges = tuple(np.where(top > -1e29, top + 0.5 * self.case.spacing - self.still_level, np.nan))
         paddle = self.motion.position(self.time) if self.motion is not None else float("nan")
+        self._kick_bodies(dt)
         bodies = tuple((*b.q, *b.velocity, *b.force, b.torque, b.torque_pressure) for b in self.bodies)
         for b, row in zip(self.bodies, bodies):
             if not np.all(np.isfinite(row)):
