@@ -30,7 +30,7 @@ import warp as wp
 from .body import RigidBody
 from .errors import CaseError, SimulationError
 from .kernels import body as bk
-from .geometry import DUMMY, FLUID, KIND_NAMES, PISTON, build_particles, fluid_height
+from .geometry import DUMMY, FLUID, KIND_NAMES, PISTON, build_particles, dummy_layers, fluid_height
 from .kernels import gauges as gk
 from .kernels import integration as ik
 from .kernels import neighbours as nk
@@ -103,12 +103,17 @@ class Solver:
         self.state = ParticleState.from_particles(self.particles, self.device)
         self.nlist = NeighbourList(count, self.list_radius, int(self.lattice.lattice_neighbours * 1.3) + 8,
                                    self.particles.lower, self.particles.upper, self.device)
+        self.motion = paddle_motion(case)
         # The multigrid's cells cover the tank up to its walls' top, not an open tank's spray headroom (4 tank
-        # heights): particles above are clamped into the top cells, which keeps the preconditioner valid.
-        grid_upper = self.particles.upper.copy()
+        # heights), and reach behind the paddle only as far as its motion does, not the domain's generous margin
+        # (2 tank widths, geometry.stroke_margin): particles outside are clamped into the edge cells, which keeps
+        # the preconditioner valid.
+        grid_lower, grid_upper = self.particles.lower.copy(), self.particles.upper.copy()
         grid_upper[1] = min(grid_upper[1], case.tank.height - self.particles.lower[1])
+        if self.motion is not None:
+            grid_lower[0] = max(grid_lower[0], -(1 + dummy_layers(case) + 2) * l0 - self.motion.reach())
         self.pressure = PressureSolver(case, self.lattice, count, self.device, self.weight_kind,
-                                       lower=self.particles.lower, upper=grid_upper)
+                                       lower=grid_lower, upper=grid_upper)
         self.gravity = wp.vec3(*case.physics.gravity, 0.0)
         self.g = float(math.hypot(*case.physics.gravity))
         zeros3 = lambda: wp.zeros(count, dtype=wp.vec3, device=self.device)  # noqa: E731
@@ -118,7 +123,6 @@ class Solver:
         self.dv = zeros3() if case.collision.enabled else None
         self.speed2 = wp.zeros(1, dtype=float, device=self.device)
         self.counts = wp.zeros(2, dtype=wp.int32, device=self.device)  # [bad particles, surface particles]
-        self.motion = paddle_motion(case)
         if self.motion is not None:
             self.group = wp.array(self.particles.group, dtype=wp.int32, device=self.device)
             self.rest = wp.array(self.particles.x.astype(np.float32), dtype=wp.vec3, device=self.device)

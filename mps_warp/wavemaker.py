@@ -50,6 +50,11 @@ class SeriesMotion:
             return 0.0
         return float(self.spline(t, 1))
 
+    def reach(self) -> float:
+        """The farthest the paddle goes behind its rest position, >= 0 [m] (the spline sampled 20 times per row)."""
+        t = np.linspace(self.t0, self.t1, 20 * len(self.spline.x))
+        return float(max(0.0, -self.spline(t).min()))
+
 
 class RegularMotion:
     def __init__(self, wave: PistonWave):
@@ -60,6 +65,10 @@ class RegularMotion:
 
     def velocity(self, t: float) -> float:
         return float(self.wave.velocity(t))
+
+    def reach(self) -> float:
+        """The farthest the paddle goes behind its rest position [m]: half the stroke."""
+        return 0.5 * float(self.wave.stroke)
 
 
 def still_water_depth(case) -> float:

@@ -107,3 +107,43 @@ def test_wave_tank_case_runs_its_pipeline(tmp_path):
         from mps_warp.waves import PistonWave
         wave = PistonWave(0.029, 0.8, 0.9, 9.81, 2.0)
         np.testing.assert_allclose(f["steps/paddle"][:], wave.position(f["steps/time"][:]), atol=1e-9)
+
+
+def test_paddle_series_from_a_file_follows_its_rows(tmp_path, device):
+    """wavemaker.kind = "series": the paddle follows a (t, X) file, here the regular wave's own formula sampled
+    at 200 rows per second, so the spline must reproduce the formula (to 1e-6 of the stroke) and the walls move."""
+    regular = parse_case(TANK)
+    wave = Solver(regular, "cpu").motion.wave
+    t = np.linspace(0.0, 1.2, 241)
+    rows = "\n".join(f"{a:.6f}, {b:.9e}" for a, b in zip(t, wave.position(t)))
+    (tmp_path / "paddle.csv").write_text("t, X\n" + rows + "\n")
+    text = TANK.replace('kind = "regular"', 'kind = "series"\nseries = "paddle.csv"')
+    (tmp_path / "tank.toml").write_text(text)
+    from mps_warp.case import load_case
+
+    s = Solver(load_case(tmp_path / "tank.toml"), device)
+    paddle = s.particles.group == PISTON
+    x_rest = s.particles.x[paddle, 0]
+    for _ in range(30):
+        s.step()
+    x = s.state.x.numpy()[paddle, 0]
+    np.testing.assert_allclose(x - x_rest, wave.position(s.time), atol=1e-6 * wave.stroke + 1e-7)
+    assert s.motion.velocity(s.time) == pytest.approx(float(wave.velocity(s.time)), rel=1e-3)
+    # the multigrid's grid reaches behind the paddle as far as the series goes (a few spacings), not the domain's
+    # margin of two tank widths
+    assert s.motion.reach() == pytest.approx(-wave.position(t).min(), rel=1e-3)
+    assert s.pressure.multigrid.lower[0] > -0.2 > s.particles.lower[0]
+
+
+def test_paddle_series_file_errors(tmp_path):
+    from mps_warp.case import load_case
+    from mps_warp.errors import CaseError
+
+    text = TANK.replace('kind = "regular"', 'kind = "series"\nseries = "paddle.csv"')
+    (tmp_path / "tank.toml").write_text(text)
+    for content, message in [(None, "cannot be read"), ("t, X\n", "holds no"), ("0 0\n1 x\n", "line 2"),
+                             ("0 0\n1 1\n0.5 2\n3 0\n", "increasing")]:
+        if content is not None:
+            (tmp_path / "paddle.csv").write_text(content)
+        with pytest.raises(CaseError, match=message):
+            Solver(load_case(tmp_path / "tank.toml"), "cpu")
