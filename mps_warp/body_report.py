@@ -34,26 +34,32 @@ class DecayFigures:
                 f"settling at {math.degrees(self.mean):+.2f} deg)")
 
 
-def decay_figures(t: np.ndarray, angle: np.ndarray, smoothing: float = 0.02) -> DecayFigures:
+def decay_figures(t: np.ndarray, angle: np.ndarray, smoothing: float = 0.02, floor: float = 0.05) -> DecayFigures:
     """Damped period and logarithmic decrement of a decaying oscillation released from rest.
 
     Turning points: the release (t[0]) and every sign change of the slope of the angle smoothed over
     `smoothing` seconds whose swing from the previous turning point is at least 5 % of the first swing (particle
-    noise makes small wiggles). The angle settles to `mean`: from the last three turning points, taken as a
-geometric sequence about it (exact for a damped sinusoid), or the average over the last quarter. Period:
-    twice the mean time between successive turning points; decrement: twice the mean of ln(|a_k - mean| /
-    |a_k+1 - mean|) over successive turning points (a damped sinusoid gives its exact log decrement)."""
+    noise makes small wiggles), up to the first one closer to the settling level than `floor` times the release
+    angle: once the swing has decayed into the noise, later wiggles are not the body's oscillation (the
+    paper-scale decay on the H100 had 1 deg ones after 4 s, which stretched the period from 0.89 s to 1.37 s).
+    The angle settles to `mean`: from the last three turning points, taken as a geometric sequence about it
+    (exact for a damped sinusoid), or the average over the last quarter. Period: twice the mean time between
+    successive turning points; decrement: twice the mean of ln(|a_k - mean| / |a_k+1 - mean|) over successive
+    turning points (a damped sinusoid gives its exact log decrement)."""
     signal = smooth(t, angle, smoothing)
     mean = float(np.mean(angle[t >= t[0] + 0.75 * (t[-1] - t[0])]))
     slope = np.diff(signal)
     turns = [0] + list(np.flatnonzero(np.sign(slope[:-1]) * np.sign(slope[1:]) < 0) + 1)
     kept = [turns[0]]
     first_swing = None
+    release = abs(angle[0] - mean)
     for k in turns[1:]:
         swing = abs(signal[k] - signal[kept[-1]])
         if first_swing is None:
             first_swing = swing
         if swing >= 0.05 * first_swing and np.sign(signal[k] - mean) != np.sign(signal[kept[-1]] - mean):
+            if abs(signal[k] - mean) < floor * release:
+                break  # decayed into the particle noise: later wiggles are not the body's oscillation
             kept.append(k)
     ext = np.stack([t[kept], signal[kept]], axis=1)
     ext[0, 1] = angle[0]

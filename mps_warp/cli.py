@@ -91,6 +91,10 @@ def _check(case) -> int:
     print(f"velocity scale {velocity_scale(case, h):.4g} m/s; dt = {case.time.dt:g} s; limits: "
           + ", ".join(f"{k} {v:.4g} s" for k, v in step_limits(case, h).items()))
     check_time_step(case, h)
+    from .solver import deep_water_warnings
+
+    for warning in deep_water_warnings(case, h):
+        print(f"warning: {warning}")
     print("ok")
     return 0
 

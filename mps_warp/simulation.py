@@ -81,6 +81,8 @@ def run_case(case, device=None, out: str | Path | None = None, progress: bool = 
     log(f"mps-warp: {case.case.name}: {solver.particles.count:,} particles "
         f"({', '.join(f'{n:,} {k}' for k, n in solver.particles.counts().items())}) on {device}; "
         f"dt = {case.time.dt:g} s, end = {case.time.end:g} s; stages: {', '.join(solver.stage_names)}")
+    for warning in solver.warnings:
+        log(f"mps-warp: warning: {warning}")
     for b in solver.bodies:
         if np.any(b.geometry.shift != 0):
             dx, dy = 1000 * b.geometry.shift

@@ -187,3 +187,19 @@ def test_roll_decay_at_a_coarse_spacing(device):
     if device != "cpu" and "cpu" in DECAY:  # repeatable across devices
         assert d.period == pytest.approx(DECAY["cpu"].period, rel=0.05)
         assert d.decrement == pytest.approx(DECAY["cpu"].decrement, rel=0.2)
+
+
+def test_decay_figures_ignore_the_noise_after_the_decay():
+    """A strongly damped sinusoid that has decayed below 5 % of the release, then 1-degree wiggles of another
+    period (what the paper-scale decay on the H100 showed after 4 s): the figures come from the decay alone."""
+    from mps_warp.body_report import decay_figures
+
+    t = np.linspace(0.0, 5.0, 5001)
+    period, decrement = 0.9, 1.2
+    omega = 2 * np.pi / period
+    angle = np.radians(15.0) * np.exp(-decrement / period * t) * np.cos(omega * t)
+    angle += np.radians(1.0) * np.sin(2 * np.pi * (t - 2.5) / 0.8) * (t > 2.5)
+    d = decay_figures(t, angle)
+    assert d.period == pytest.approx(period, rel=0.02)
+    assert d.decrement == pytest.approx(decrement, rel=0.1)
+    assert d.extrema[-1, 0] < 2.5

@@ -54,3 +54,22 @@ def test_entry_point_exit_status(tmp_path):
     r = subprocess.run([sys.executable, "-m", "mps_warp", "run", str(tmp_path / "nope.toml")], capture_output=True,
                        text=True)
     assert r.returncode == 2 and "does not exist" in r.stderr
+
+
+DEEP = MINIMAL.replace("height = 0.2", "height = 0.9").replace("dt = 0.001", "dt = 0.0002").replace("y = [0.0, 0.1]", "y = [0.0, 0.7]")
+
+
+@pytest.mark.parametrize("overrides,warned", [
+    ([], True),  # the symmetric gradient with 2.1 / 4.0 l0, 70 spacings deep
+    (["mps.re_density=3.1", "mps.re_laplacian=3.1"], False),
+    (["mps.gradient=symmetric_relative"], False),
+])
+def test_deep_water_with_two_radii_is_warned(tmp_path, capsys, overrides, warned):
+    args = ["check", write(tmp_path, DEEP)]
+    for o in overrides:
+        args += ["--set", o]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert ("70 spacings deep" in out and "blew up" in out) == warned
+    shallow = ["check", write(tmp_path, MINIMAL)]
+    assert main(shallow) == 0 and "warning" not in capsys.readouterr().out
