@@ -163,10 +163,13 @@ DECAY = {}
 
 
 def test_roll_decay_at_a_coarse_spacing(device):
-    """cases/roll_decay_coarse.toml (l0 = 0.02 m, draft 2.5 spacings, 2 s): the angle decays with a finite period,
-    the same on every device. Hydrostatics alone (no added inertia) gives 2 pi sqrt(I / (rho g V GM)) = 0.75 s;
-    added inertia lengthens it. Measured on the CPU: period 1.19 s, log decrement 1.75 (heavily damped at this
-    resolution), settling at +2 deg (particle noise at a 2.5-spacing draft)."""
+    """cases/roll_decay_coarse.toml (l0 = 0.02 m, draft 2.5 spacings, 2 s, one radius of 3.1 l0): the angle decays
+    with a finite period, the same on every device. Hydrostatics alone (no added inertia) gives
+    2 pi sqrt(I / (rho g V GM)) = 0.75 s; added inertia lengthens it (0.89 s at the paper's spacing, H100).
+    Measured on the CPU: period 0.828 s, log decrement 1.50, settling at -0.4 deg. Tolerances across devices: five
+    CPU runs whose only difference is round-off-sized (ppe.tolerance 5e-7 to 2e-6) spread over 0.828-0.834 s and
+    1.49-1.54; the bounds (5 %, 20 %) are several times that. With the former two radii (2.1 / 4.0 l0) the same
+    five runs spread from 0.91 to 1.19 s: that case was chaotic, and its CUDA half failed on the H100."""
     from mps_warp.body_report import decay_figures
 
     case = load_case(os.path.join(CASES, "roll_decay_coarse.toml"))
