@@ -308,38 +308,70 @@ def up_cells(
     z[f] = yf + wd[f] * acc
 
 
-@wp.func
-def gauss_seidel_cell(stencil: wp.array2d(dtype=Any), ny: int, s: int, c: int, r: wp.array(dtype=Any),
-                      z: wp.array(dtype=Any)):
-    ci = c / ny
-    cj = c - ci * ny
-    acc = r[c]
-    centre = stencil_index(0, 0, s)
-    for dx in range(-s, s + 1):
-        base = (ci + dx) * ny + cj
-        for dy in range(-s, s + 1):
-            q = stencil_index(dx, dy, s)
-            a = stencil[c, q]
-            if q != centre and a != stencil.dtype(0.0):
-                acc -= a * z[base + dy]
-    z[c] = acc / stencil[c, centre]
+# -- the coarsest level: an exact solve through a dense inverse (setup once per step, a dense matvec per cycle) --
+@wp.kernel
+def coarsest_factor(stencil: wp.array2d(dtype=Any), active: wp.array(dtype=wp.int32), nx: int, ny: int, s: int,
+                    a: wp.array2d(dtype=Any)):
+    """One thread: the coarsest operator as a dense matrix (identity rows on empty cells), then its Cholesky factor
+    L in place (lower triangle; L L^T = A). A pivot that is not positive (a cell group cut off from every free
+    surface) is replaced by the row's diagonal, which keeps the factor symmetric positive definite."""
+    n = nx * ny
+    for c in range(n):
+        for g in range(n):
+            a[c, g] = a.dtype(0.0)
+        if active[c] == 0:
+            a[c, c] = a.dtype(1.0)
+        else:
+            ci = c / ny
+            cj = c - ci * ny
+            for dx in range(-s, s + 1):
+                for dy in range(-s, s + 1):
+                    gi = ci + dx
+                    gj = cj + dy
+                    if gi >= 0 and gi < nx and gj >= 0 and gj < ny:
+                        g = gi * ny + gj
+                        if active[g] == 1:
+                            a[c, g] = stencil[c, stencil_index(dx, dy, s)]
+    for k in range(n):
+        d = a[k, k]
+        for m in range(k):
+            d -= a[k, m] * a[k, m]
+        if d <= a.dtype(1.0e-12) * wp.abs(a[k, k]) or d <= a.dtype(0.0):
+            d = wp.abs(a[k, k]) + a.dtype(1.0e-30)
+        lkk = wp.sqrt(d)
+        a[k, k] = lkk
+        for i in range(k + 1, n):
+            v = a[i, k]
+            for m in range(k):
+                v -= a[i, m] * a[k, m]
+            a[i, k] = v / lkk
 
 
 @wp.kernel
-def coarsest_solve(stencil: wp.array2d(dtype=Any), active: wp.array(dtype=wp.int32), ny: int, s: int,
-                   sweeps: int, r: wp.array(dtype=Any), z: wp.array(dtype=Any)):
-    """One thread: z = sweeps symmetric Gauss-Seidel sweeps (forward then backward) from z = 0, a symmetric
-    positive definite approximation of A^-1 on the coarsest grid."""
-    n = r.shape[0]
-    for c in range(n):
-        z[c] = z.dtype(0.0)
-    for sweep in range(sweeps):
-        for c in range(n):
-            if active[c] == 1:
-                gauss_seidel_cell(stencil, ny, s, c, r, z)
-            else:
-                z[c] = r[c]
-        for k in range(n):
-            c = n - 1 - k
-            if active[c] == 1:
-                gauss_seidel_cell(stencil, ny, s, c, r, z)
+def coarsest_inverse(factor: wp.array2d(dtype=Any), inverse: wp.array2d(dtype=Any), work: wp.array2d(dtype=Any)):
+    """Thread j: column j of A^-1 from the Cholesky factor, L y = e_j then L^T x = y (work row j holds y)."""
+    j = wp.tid()
+    n = factor.shape[0]
+    for i in range(n):
+        v = factor.dtype(0.0)
+        if i == j:
+            v = factor.dtype(1.0)
+        for m in range(i):
+            v -= factor[i, m] * work[j, m]
+        work[j, i] = v / factor[i, i]
+    for k in range(n):
+        i = n - 1 - k
+        v = work[j, i]
+        for m in range(i + 1, n):
+            v -= factor[m, i] * inverse[m, j]
+        inverse[i, j] = v / factor[i, i]
+
+
+@wp.kernel
+def coarsest_apply(inverse: wp.array2d(dtype=Any), r: wp.array(dtype=Any), z: wp.array(dtype=Any)):
+    """z = A^-1 r on the coarsest grid, one thread per cell (a fixed-order sum)."""
+    i = wp.tid()
+    acc = z.dtype(0.0)
+    for j in range(r.shape[0]):
+        acc += inverse[i, j] * r[j]
+    z[i] = acc

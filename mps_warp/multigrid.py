@@ -7,13 +7,16 @@ constant, restriction R = P^T, coarse operators R A P (Galerkin) as dense stenci
 
 One application z = M r is a symmetric V-cycle: one damped-Jacobi sweep (weight `omega`) before and the same
 after, the coarse correction scaled by `correction` (over-correction: piecewise-constant prolongation
-under-estimates smooth errors), and `coarsest_sweeps` symmetric Gauss-Seidel sweeps on the coarsest grid.
+under-estimates smooth errors), and an exact solve on the coarsest grid (at most `coarsest_cells` cells) through
+its dense inverse, built at setup by a one-thread Cholesky factorisation and one thread per column, and applied
+as a dense matvec with one thread per cell. (Until 2026-12-14 it was 8 symmetric Gauss-Seidel sweeps on one
+thread: 97 us of a 445 us cycle on the H100 paper tank; bench/NOTES.md.)
 Defaults from a sweep on a 225-row tank (70,892 particles, warm start, tolerance 1e-6; bench/NOTES.md):
 iterations 14 at (omega 0.8, correction 1.5), 18 at correction 1.3, 12 at 1.8, 10 at (0.9, 1.8); cells of
-3 l0: 16; coarsest grid of 8 cells instead of 32, or 2 sweeps instead of 8: 15. Written out, M = S (2 I - A S) + (I - S A) P (c B) P^T (I - A S) with
-S = omega D^-1 and B the coarse cycle: symmetric, and positive definite because omega < 2 / lambda_max(D^-1 A)
-(the PPE matrix is diagonally dominant, so lambda_max <= 2) and B is positive semi-definite. CG needs exactly
-that: a fixed SPD operator.
+3 l0: 16; coarsest grid of 8 cells instead of 32, or 2 sweeps instead of 8: 15. Written out,
+M = S (2 I - A S) + (I - S A) P (c B) P^T (I - A S) with S = omega D^-1 and B the coarse cycle: symmetric, and
+positive definite because omega < 2 / lambda_max(D^-1 A) (the PPE matrix is diagonally dominant, so
+lambda_max <= 2) and B is positive semi-definite. CG needs exactly that: a fixed SPD operator.
 
 Allocation: everything is allocated at construction (sizes from the domain bounds and the spacing), so
 `apply` allocates nothing and can be captured in a CUDA graph inside `wp.capture_while`. `setup` (once per
@@ -66,7 +69,7 @@ def grid_shape(lower, upper, h: float) -> tuple[int, int]:
 
 class Multigrid:
     def __init__(self, count: int, dtype, device, lower, upper, spacing: float, radius: float, cell: float = 2.0,
-                 omega: float = 0.9, correction: float = 1.8, coarsest_cells: int = 32, coarsest_sweeps: int = 8):
+                 omega: float = 0.9, correction: float = 1.8, coarsest_cells: int = 32):
         """count unknowns (particles), `radius` the Laplacian support [m] (stencil reach of level 1)."""
         if not 0.0 < omega < 1.0:
             raise ValueError(f"omega must lie in (0, 1) for a positive V-cycle, got {omega}")
@@ -78,7 +81,6 @@ class Multigrid:
         self.h = float(cell * spacing)
         self.omega = dtype(omega)
         self.correction = dtype(correction)
-        self.coarsest_sweeps = int(coarsest_sweeps)
         nx, ny = grid_shape(self.lower, self.upper, self.h)
         s = max(1, int(math.ceil(radius / self.h - 1e-9)))
         self.levels: list[Level] = []
@@ -88,6 +90,8 @@ class Multigrid:
                 break
             nx, ny, s = (nx + 1) // 2, (ny + 1) // 2, (s + 1) // 2
         cells = self.levels[0].cells
+        n = self.levels[-1].cells  # the coarsest grid: solved exactly through a dense inverse
+        self.factor, self.inverse, self.work = (wp.zeros((n, n), dtype=dtype, device=self.device) for _ in range(3))
         self.cell_of = wp.zeros(count, dtype=wp.int32, device=self.device)
         self.keys = wp.zeros(2 * count, dtype=wp.int32, device=self.device)
         self.order = wp.zeros(2 * count, dtype=wp.int32, device=self.device)
@@ -130,6 +134,9 @@ class Multigrid:
             wp.launch(mk.galerkin_cells, dim=coarse.cells, device=d,
                       inputs=[fine.stencil, fine.active, fine.nx, fine.ny, fine.s, coarse.ny, coarse.s, self.omega,
                               coarse.stencil, coarse.wd, coarse.active])
+        C = self.levels[-1]
+        wp.launch(mk.coarsest_factor, dim=1, device=d, inputs=[C.stencil, C.active, C.nx, C.ny, C.s, self.factor])
+        wp.launch(mk.coarsest_inverse, dim=C.cells, device=d, inputs=[self.factor, self.inverse, self.work])
 
     # -- the V-cycle: z = M r, allocation-free ------------------------------------------------------
     def apply(self, r: wp.array, z: wp.array) -> None:
@@ -160,7 +167,7 @@ class Multigrid:
             launch(mk.down_cells, coarse.cells, [fine.stencil, fine.active, fine.wd, fine.nx, fine.ny, fine.s, w,
                                                  fine.r, coarse.ny, coarse.r])
         C = levels[-1]
-        launch(mk.coarsest_solve, 1, [C.stencil, C.active, C.ny, C.s, self.coarsest_sweeps, C.r, C.z])
+        launch(mk.coarsest_apply, C.cells, [self.inverse, C.r, C.z])
         for fine, coarse in reversed(list(zip(levels, levels[1:]))):
             launch(mk.up_cells, fine.cells, [fine.stencil, fine.active, fine.wd, fine.ny, fine.s, coarse.z, coarse.ny,
                                              c, fine.r, fine.z])

@@ -8,6 +8,7 @@ import warp as wp
 
 from mps_warp.case import parse_case
 from mps_warp.cg import ConjugateGradient
+from mps_warp.kernels import multigrid as mk
 from mps_warp.kernels import pressure as pk
 from mps_warp.multigrid import Jacobi, Multigrid
 from mps_warp.solver import Solver
@@ -121,6 +122,24 @@ def test_coarse_operators_are_galerkin_products(device):
         empty = np.asarray(R2.sum(axis=1)).ravel() == 0
         expected[empty, empty] = 1.0
         np.testing.assert_allclose(stencil_matrix(coarse), expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
+
+
+def test_coarsest_grid_is_solved_exactly(device):
+    """The coarsest level's dense inverse (Cholesky at setup) inverts its Galerkin operator, and applying it to a
+    residual gives the exact solve."""
+    s = assembled(DEEP, device)
+    mg = multigrid_for(s)
+    C = mg.levels[-1]
+    A = stencil_matrix(C)
+    empty = C.active.numpy() == 0
+    A[empty, empty] = 1.0  # identity rows, as in the V-cycle
+    inverse = mg.inverse.numpy()
+    assert C.cells > 1 and (~empty).sum() > 1
+    np.testing.assert_allclose(inverse @ A, np.eye(C.cells), atol=1e-9)
+    r = np.random.default_rng(1).normal(size=C.cells)
+    C.r.assign(wp.array(r, dtype=wp.float64, device=device))
+    wp.launch(mk.coarsest_apply, dim=C.cells, device=device, inputs=[mg.inverse, C.r, C.z])
+    np.testing.assert_allclose(A @ C.z.numpy(), r, atol=1e-9 * np.abs(r).max())
 
 
 def solve(s, preconditioner, tolerance=1e-8):
