@@ -116,9 +116,11 @@ def _mean_over_last_half(case, device):
 
 
 def test_static_heel_restoring_moment(device):
-    """The box held at 10 degrees in still water (l0 = 0.01 m, draft 5 spacings): the fluid's moment about the cog
-    against hydrostatics. Resolution study (docs/bodies.md): at 5 / 15 deg the error is +19 / +8 % at l0 = 0.01 m;
-    the buoyancy is 3-5 % low. Tolerance: moment within 20 %, buoyancy within 8 %."""
+    """The box held at 10 degrees in still water (l0 = 0.01 m, draft 5 spacings, one radius of 3.1 l0): the fluid's
+    moment about the cog against hydrostatics. Measured on the CPU (docs/bodies.md): moment -3.9 / -1.4 / +2.7 %
+    and buoyancy +2.4 / +1.4 / +5.9 % at 5 / 10 / 15 deg (the former radii 2.1 / 4.0 l0: moment +19 % and +8 % at
+    5 and 15 deg). Tolerance: moment within 8 %, buoyancy within 8 % (twice the largest error over the three
+    angles, and the 15 deg buoyancy)."""
     case = load_case(HEEL, ["body[0].angle=10"])
     s, rows, mean = _mean_over_last_half(case, device)
     b = s.bodies[0]
@@ -126,7 +128,7 @@ def test_static_heel_restoring_moment(device):
     print(f"\nstatic heel 10 deg on {device}: buoyancy {mean[7]:.2f} N/m (hydrostatics {force:.2f}), moment "
           f"{mean[9]:.3f} N m/m (hydrostatics {moment:.3f})")
     assert mean[7] == pytest.approx(force, rel=0.08)
-    assert mean[9] == pytest.approx(moment, rel=0.20)
+    assert mean[9] == pytest.approx(moment, rel=0.08)
     assert np.all(rows[:, 2] == rows[0, 2])  # held
 
 
@@ -138,12 +140,13 @@ def test_upright_neutral_box_stays_put(device):
     l0 = case.spacing
     print(f"\nupright box on {device}: max |angle| {np.degrees(np.abs(rows[:, 2]).max()):.3f} deg, drift "
           f"x {np.abs(rows[:, 0] - 0.5).max() / l0:.3f} l0, y {np.abs(rows[:, 1] - 0.3).max() / l0:.3f} l0")
-    # Particle noise moves it a little: the fluid torque fluctuates by about 0.3 N m/m (std, static heel runs)
-    # against a restoring stiffness rho g V GM = 18.4 N m/rad/m, about 1 degree; measured 0.97 deg, 0.12 l0 of
-    # surge (no restoring force) and 0.15 l0 of heave in 0.4 s. Bounds: 2 deg, 0.3 l0, 0.5 l0.
-    assert np.degrees(np.abs(rows[:, 2]).max()) < 2.0
-    assert np.abs(rows[:, 0] - 0.5).max() < 0.3 * l0
-    assert np.abs(rows[:, 1] - 0.3).max() < 0.5 * l0
+    # Particle noise moves it a little: the fluid torque fluctuates by about 0.12 N m/m (std, static heel runs with
+    # one radius) against a restoring stiffness rho g V GM = 18.4 N m/rad/m; measured (CPU) 0.13 deg, 0.058 l0 of
+    # surge (no restoring force) and 0.061 l0 of heave in 0.4 s (the former radii 2.1 / 4.0 l0: 0.97 deg, 0.12 l0,
+    # 0.15 l0). Bounds about 4 x the measurement: 0.5 deg, 0.25 l0, 0.25 l0.
+    assert np.degrees(np.abs(rows[:, 2]).max()) < 0.5
+    assert np.abs(rows[:, 0] - 0.5).max() < 0.25 * l0
+    assert np.abs(rows[:, 1] - 0.3).max() < 0.25 * l0
 
 
 def test_decay_figures_of_a_damped_sinusoid():
