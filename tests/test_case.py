@@ -27,7 +27,7 @@ def test_defaults_fill_every_key():
     case = parse_case(MINIMAL, name="mini")
     assert case.case.name == "mini"
     assert case.ppe.gamma == 0.01 and case.ppe.source == "mixed"
-    assert case.mps.re_density == 2.1 and case.mps.weight == "non_singular"
+    assert case.mps.re_density == 3.1 == case.mps.re_laplacian and case.mps.weight == "non_singular"
     assert case.surface.method == "asymmetry"
     assert case.fluid[0].x == [0.0, 0.1]
     assert '"gamma": 0.01' in case.to_json()

@@ -60,8 +60,8 @@ DEEP = MINIMAL.replace("height = 0.2", "height = 0.9").replace("dt = 0.001", "dt
 
 
 @pytest.mark.parametrize("overrides,warned", [
-    ([], True),  # the symmetric gradient with 2.1 / 4.0 l0, 70 spacings deep
-    (["mps.re_density=3.1", "mps.re_laplacian=3.1"], False),
+    (["mps.re_density=2.1", "mps.re_laplacian=4.0"], True),  # the symmetric gradient, two radii, 70 spacings deep
+    ([], False),  # one radius, the default
     (["mps.gradient=symmetric_relative"], False),
 ])
 def test_deep_water_with_two_radii_is_warned(tmp_path, capsys, overrides, warned):

@@ -43,7 +43,8 @@ def test_runaway_velocity_stops_before_the_step(device):
     s = _solver(device)
     s.step()
     i = int(np.flatnonzero(s.particles.kind == FLUID)[50])
-    _set_particle(s, "v", i, [0.0, 5.0, 0.0])  # upwards: 0.5 l0 per step, above half the skin (0.25 l0)
+    _set_particle(s, "v", i, [0.0, 10.0, 0.0])  # upwards: 1 l0 per step, 4 x half the skin (0.25 l0); at 5 m/s the
+    # pressure of its 3.1 l0 neighbourhood brakes it to 1.4 m/s within the step
     s.step()  # the health check of this step measures the speed
     with pytest.raises(SimulationError, match="runaway velocity: max \\|v\\| = .* more than half the neighbour skin"):
         s.step()

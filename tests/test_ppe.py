@@ -45,7 +45,9 @@ def test_operator_matches_independent_matrix(device):
     diag = np.where(unknown, W.sum(axis=1) + air, 1.0)
     deep = x[:, 1] < 0.2 - s.lattice.re_laplacian - s.case.spacing  # more than a support below the surface
     assert air[unknown & (kind == 1) & deep].max() < 1e-3 * s.lattice.n0_laplacian  # walls complete with dummies
-    assert air[unknown & (kind == 0)].max() > 0.1 * s.lattice.n0_laplacian  # near the free surface
+    # near the free surface the unknowns miss part of their support: 0.09 n0 at most with one radius of 3.1 l0
+    # (whose surface layer is thicker than 2.1 l0's), 0.1-0.2 n0 with the former 2.1 / 4.0 l0
+    assert air[unknown & (kind == 0)].max() > 0.05 * s.lattice.n0_laplacian
     A[np.arange(N), np.arange(N)] = diag
     # matrix-free: apply to every unit vector
     P = s.pressure

@@ -56,7 +56,13 @@ def test_short_flume_wave_period_height_and_volume(device):
     # water's volume per particle) within 1 % of the first step's.
     xs = s.state.x.numpy()[fluid]
     assert len(xs) == count and np.isfinite(xs).all()
-    assert not inside_polygon(xs[:, 0], xs[:, 1], beach_polygon(case)).any()
+    # Inside the slope's polygon means behind its ideal surface; the beach's wall particles sit on the lattice
+    # sites 0.09-1.21 l0 behind that line (a staircase), and the swash runs into the staircase's pockets (0.87 l0
+    # measured with one radius). Through the wall layer means deeper than 1.5 l0.
+    behind = inside_polygon(xs[:, 0], xs[:, 1], beach_polygon(case))
+    slope = case.beach.slope
+    depth = (slope * (xs[:, 0] - case.beach.toe) - xs[:, 1]) / np.hypot(1.0, slope)
+    assert not (behind & (depth > 1.5 * case.spacing)).any()
     assert (xs[:, 1] > 0).all() and (xs[:, 0] < case.tank.width).all()
     n_end, surface_end = s.state.n.numpy()[fluid], s.state.surface.numpy()[fluid] == 1
     (n0, surface0) = n_start
