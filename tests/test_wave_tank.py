@@ -5,14 +5,15 @@ the beach keeps the water, and CUDA gives the same wave as the CPU.
 Why these tolerances (docs/wave_tank.md, CPU, 0.8 m gauge, window 2.75-5.2 s). The measures are the least-squares
 first harmonic at the paddle's frequency (H1 = 2 |A|) and the spectral period (the largest harmonic over
 0.5-2 f). Zero-crossing heights are not used: at 1.5 spacings of wave height, particle noise adds false crossings.
-- The resolution study: H1 -36.0 % / T 0.800 s at l0 = 0.02 m, and -38.7 % / 0.792 s at 0.0125 m.
-- Two builds that differ only in round-off (the multigrid's cell numbering) gave H1 -36.0 % and -56.9 % at
-  l0 = 0.02 m, with spectral T 0.800 s and 0.796 s. At this spacing the height is chaotic to +-20 points; the
-  period is not.
+- With one radius of 3.1 l0 (the default since 2026-12-14): H1 / H = 0.772 at l0 = 0.02 m and 0.813 at 0.01 m
+  (the resolution study); four runs at 0.02 m whose only difference is round-off-sized (ppe.tolerance 5e-7 to
+  1.25e-6) gave 0.749-0.824, spectral T 0.788-0.796 s.
+- With the former radii (2.1 / 4.0 l0) the height was chaotic: two builds differing only in round-off gave
+  H1 -36.0 % and -56.9 %; hence the former band of 0.30-1.10.
 So the test asserts:
 - the spectral period within 3 %;
-- 0.30 < H1 / H < 1.10: a wave of the right order, not its height to better than the chaos allows;
-- CPU against CUDA: period within 2 %, H1 within 50 %."""
+- 0.60 < H1 / H < 1.05: 0.15 under the lowest of the round-off spread;
+- CPU against CUDA: period within 2 %, H1 within 15 % (about twice the round-off spread of 0.75-0.82)."""
 
 import os
 
@@ -29,7 +30,7 @@ from mps_warp.solver import Solver
 from mps_warp.wavemaker import regular_wave
 
 PERIOD_TOLERANCE = 0.03
-HEIGHT_RANGE = (0.30, 1.10)
+HEIGHT_RANGE = (0.60, 1.05)
 WAVES = {}
 
 
@@ -72,4 +73,4 @@ def test_short_flume_wave_period_height_and_volume(device):
         warnings.warn("the CPU run of this test was not selected: CPU-vs-{} comparison NOT made".format(device))
     if device != "cpu" and "cpu" in WAVES:  # gpu_session.sh selects the CPU case too, which runs first
         assert r.spectral_period == pytest.approx(WAVES["cpu"].spectral_period, rel=0.02)
-        assert r.harmonic_height == pytest.approx(WAVES["cpu"].harmonic_height, rel=0.50)
+        assert r.harmonic_height == pytest.approx(WAVES["cpu"].harmonic_height, rel=0.15)
