@@ -11,16 +11,16 @@ mkdir -p "$OUT" /tmp/runs /tmp/back
 export PYTHONPATH=${PYTHONPATH:-}:$PWD
 ln -sfn ../kernels mps_warp/kernels
 limit=$1; shift
-R31="--set mps.gradient=symmetric --set mps.re_density=3.1 --set mps.re_laplacian=3.1"
 L01="--set particles.spacing=0.01 --set time.dt=0.00064"
-job_args() {  # JOB -> "case file|extra --set options"
+OLD="--set mps.gradient=symmetric_relative --set mps.re_density=2.1 --set mps.re_laplacian=4.0"
+job_args() {  # JOB -> "case file|extra --set options". The cases as shipped use one radius of 3.1 l0 (2026-12-14).
   case $1 in
-    wave_l0.01_radii31)   echo "cases/wave_tank.toml|$L01 --set time.end=8 $R31" ;;
-    wave_l0.004_radii31)  echo "cases/wave_tank.toml|$R31" ;;
-    rolling_radii31)      echo "cases/rolling_box.toml|$R31" ;;
-    decay_radii31)        echo "cases/roll_decay.toml|$R31" ;;
-    rolling_default)      echo "cases/rolling_box.toml|" ;;
-    decay_default)        echo "cases/roll_decay.toml|" ;;
+    wave)                 echo "cases/wave_tank.toml|" ;;
+    wave_l0.01)           echo "cases/wave_tank.toml|$L01 --set time.end=8" ;;
+    rolling)              echo "cases/rolling_box.toml|" ;;
+    decay)                echo "cases/roll_decay.toml|" ;;
+    rolling_relative)     echo "cases/rolling_box.toml|$OLD" ;;  # the former shipped scheme, for comparison
+    wave_tol1e-4)         echo "cases/wave_tank.toml|--set ppe.tolerance=1e-4" ;;  # issue 5: a looser PPE tolerance
     smoke)                echo "cases/rolling_box.toml|--set particles.spacing=0.02 --set time.dt=0.0009 --set time.end=0.1" ;;
     smoke_bad)            echo "cases/rolling_box.toml|--set particles.spacing=0.02 --set time.dt=0.01" ;;
     *) echo "unknown job $1" >&2; exit 2 ;;

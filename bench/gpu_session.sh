@@ -9,7 +9,7 @@
 #   bash bench/gpu_session.sh decay   # the paper-scale roll decay (5 s)
 #   bash bench/gpu_session.sh flume   # resolution study of the short flume (h = 0.3 m), l0 = 0.01 / 0.005 / 0.0025 m
 #   bash bench/gpu_session.sh capped  # the paper-scale wave tank to 10 s with mps.gradient = capped
-#   bash bench/gpu_session.sh radii   # the paper tank, symmetric form with one radius (3.1 l0) for every operator, l0 0.01 / 0.004 m
+#   bash bench/gpu_session.sh profile # where a PPE solve's time goes on the paper tank (bench/profile_solve.py)
 #   bash bench/gpu_session.sh study   # error against run time: the paper tank at l0 = 0.02 and 0.01 m, both forms, 8 s
 # The machine has no pyvista and `pip install -e .` does not map mps_warp.kernels there: use the tree as is.
 set -u
@@ -43,10 +43,9 @@ for what in "$@"; do
              l0=${l0dt%%:*}; dt=${l0dt##*:}
              run_case "flume_l0$l0" cases/wave_tank_short.toml 300 "--set particles.spacing=$l0 --set time.dt=$dt"
            done ;;
-    radii) R="--set mps.gradient=symmetric --set mps.re_density=3.1 --set mps.re_laplacian=3.1"
-           run_case wave_l0.01_radii31 cases/wave_tank.toml 200 "--set particles.spacing=0.01 --set time.dt=0.00064 --set time.end=8 $R"
-           run_case wave_l0.004_radii31 cases/wave_tank.toml 590 "$R" ;;
-    study) for form in symmetric_relative symmetric; do
+    profile) timeout 150 python3 bench/profile_solve.py --case cases/wave_tank.toml --device cuda --steps 10 2>&1 \
+               | grep -v Warning | tee -a "$OUT/profile.txt" ;;
+    study) for form in symmetric_relative symmetric; do  # (before 2026-12-14: the former radii 2.1 / 4.0 l0)
              run_case "wave_l0.02_$form" cases/wave_tank.toml 120 "--set particles.spacing=0.02 --set time.dt=0.0009 --set time.end=8 --set mps.gradient=$form"
              run_case "wave_l0.01_$form" cases/wave_tank.toml 200 "--set particles.spacing=0.01 --set time.dt=0.00064 --set time.end=8 --set mps.gradient=$form"
            done ;;
