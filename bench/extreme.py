@@ -6,8 +6,10 @@ Each run either completes or stops with the solver's diagnosis (SimulationError:
 CG not converging, a particle out of the domain, a body at a wall) or is refused before it starts (CaseError,
 e.g. a time step above the Courant limit). Figures per run:
 - max |v|: the largest fluid speed over the run, and the Courant number dt max|v| / l0 it gives at the case's dt;
-- through walls: fluid particles found outside the tank's inner rectangle (x < the piston's face, x > width,
-  y < 0) at any sampled step (sampled every 10 steps);
+- past a wall's face: the most fluid particles found outside the tank's inner rectangle (x < the piston's face,
+  x > width, y < 0) at a sampled step (every 10 steps), and the deepest of them in spacings: the wall particles'
+  centres lie half a spacing beyond the face, so a depth under 0.5 l0 is within the wall's own half-spacing, not
+  through it;
 - volume: the change of the fluid's volume estimated from the number density, V ~ N l0^2 n0 / <n>, the mean over
   fluid particles not on the free surface, last sample against the first;
 - peak wall pressure (dam-break impact): the largest pressure of a wall particle of the right wall.
@@ -64,7 +66,7 @@ def interior_density(s, n0) -> float:
 
 def run_one(name, path, overrides, device):
     row = {"name": name, "outcome": "", "t": 0.0, "steps": 0, "wall": 0.0, "vmax": 0.0, "courant": 0.0,
-           "escaped": 0, "volume": float("nan"), "peak_wall_p": float("nan"), "body": ""}
+           "escaped": 0, "beyond": 0.0, "volume": float("nan"), "peak_wall_p": float("nan"), "body": ""}
     try:
         case = load_case(path, overrides + ["output.vtk=false"])
         s = Solver(case, device)
@@ -83,8 +85,9 @@ def run_one(name, path, overrides, device):
             if info.step % 10 == 0 or info.step == 1:
                 x = s.state.x.numpy()[fluid]
                 left = s.motion.position(s.time) if s.motion is not None else 0.0  # the piston's face
-                out = (x[:, 0] < left) | (x[:, 0] > tank.width) | (x[:, 1] < 0)
-                row["escaped"] = max(row["escaped"], int(out.sum()))
+                beyond = np.maximum.reduce([left - x[:, 0], x[:, 0] - tank.width, -x[:, 1]])  # past a wall's face [m]
+                row["escaped"] = max(row["escaped"], int((beyond > 0).sum()))
+                row["beyond"] = max(row["beyond"], float(beyond.max()) / l0)
                 density = interior_density(s, 1.0)
                 first = density if first is None else first
                 row["volume"] = first / density - 1.0
@@ -105,14 +108,15 @@ def run_one(name, path, overrides, device):
 
 def markdown(rows, device_name) -> str:
     lines = [f"| case | what | outcome | t reached [s] | steps | wall [s] | max fluid speed [m/s] (Courant at dt) | "
-             f"fluid through walls | volume change | peak right-wall pressure [Pa] | body at the end |", "|---" * 11 + "|"]
+             f"fluid past a wall's face (deepest) | volume change | peak right-wall pressure [Pa] | body at the end |", "|---" * 11 + "|"]
     what = {r[0]: r[3] for r in RUNS}
     for r in rows:
         outcome = r["outcome"].replace("|", "/")
         vol = f"{100 * r['volume']:+.2f} %" if np.isfinite(r["volume"]) else "-"
         peak = f"{r['peak_wall_p']:.0f}" if np.isfinite(r["peak_wall_p"]) else "-"
+        through = f" ({r['beyond']:.2f} l0)" if r["escaped"] else ""
         lines.append(f"| `{r['name']}` | {what[r['name']]} | {outcome} | {r['t']:.3f} | {r['steps']} | "
-                     f"{r['wall']:.1f} | {r['vmax']:.3f} ({r['courant']:.2f}) | {r['escaped']} | {vol} | {peak} | "
+                     f"{r['wall']:.1f} | {r['vmax']:.3f} ({r['courant']:.2f}) | {r['escaped']}{through} | {vol} | {peak} | "
                      f"{r['body'] or '-'} |")
     return (f"Measured {datetime.date.today()} on {device_name}, warp-lang {wp.config.version} "
             f"(`python bench/extreme.py`).\n\n" + "\n".join(lines) + "\n")
