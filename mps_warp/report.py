@@ -99,6 +99,19 @@ def analyse_gauge(t, eta, x, wave, window, name="gauge") -> GaugeReport:
         2 * abs(a_sim), spectral_period(ts, es, wave.omega))
 
 
+def fitted_wavenumber(reports: list[GaugeReport], wave) -> float | None:
+    """The simulated wave's wavenumber [1/m] from the first-harmonic phases of three or more gauges: the phase of
+    the simulation is k x + lag(x), so k_sim = k + d lag / dx, fitted by least squares after unwrapping the lags in
+    x order (gauges closer than half a wavelength apart unwrap unambiguously). None with fewer than three gauges or
+    a span under a quarter wavelength."""
+    rows = sorted((r.x, r.phase_lag) for r in reports if np.isfinite(r.phase_lag))
+    if len(rows) < 3 or rows[-1][0] - rows[0][0] < 0.25 * wave.length:
+        return None
+    x, lag = np.array(rows).T
+    slope = np.polyfit(x, np.unwrap(np.radians(lag)), 1)[0]
+    return float(wave.k + slope)
+
+
 def steady_window(case, wave, x: float, t_end: float) -> tuple[float, float]:
     t0 = wave.ramp_periods * wave.period + x / wave.group_velocity + wave.period
     t1 = t_end
@@ -153,9 +166,20 @@ def report(folder: str | Path, png: str | Path | None = None, log=print) -> list
         f"depth {wave.depth:g} m, stroke S = {1000 * wave.stroke:.2f} mm, c_g = {wave.group_velocity:.3f} m/s")
     reports = []
     for name, (x, eta) in sorted(gauges.items(), key=lambda item: item[1][0]):
-        r = analyse_gauge(t, eta, x, wave, steady_window(case, wave, x, t[-1]), name)
+        window = steady_window(case, wave, x, t[-1])
+        if window[1] - window[0] < wave.period:
+            log(f"  {name} (x = {x:g} m): its steady window {window[0]:.2f}-{window[1]:.2f} s is shorter than a "
+                "period (the run ends, or the beach's reflection arrives, too soon): not analysed")
+            continue
+        r = analyse_gauge(t, eta, x, wave, window, name)
         reports.append(r)
         log("  " + r.text())
+    k_sim = fitted_wavenumber(reports, wave)
+    if k_sim is not None:
+        log(f"  wavenumber from the phases of {len(reports)} gauges: k = {k_sim:.3f} 1/m (linear theory "
+            f"{wave.k:.3f}, {100 * (k_sim / wave.k - 1):+.1f} %), wavelength {2 * math.pi / k_sim:.3f} m (theory "
+            f"{wave.length:.3f}): a wave {'longer' if k_sim < wave.k else 'shorter'} than theory's travels "
+            f"{'faster' if k_sim < wave.k else 'slower'}")
     if len(gauges) >= 2:
         (n1, (x1, e1)), (n2, (x2, e2)) = sorted(gauges.items(), key=lambda item: item[1][0])[:2]
         start = (2 * case.beach.toe - x1) / wave.group_velocity + wave.period if case.beach.enabled else 0.0

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from mps_warp.report import analyse_gauge, reflection, zero_upcrossings
+from mps_warp.report import analyse_gauge, fitted_wavenumber, reflection, zero_upcrossings
 from mps_warp.waves import PistonWave
 
 WAVE = PistonWave(height=0.029, period=0.8, depth=0.9, ramp_periods=2.0)
@@ -67,3 +67,18 @@ def test_two_gauge_reflection():
         return 0.01 * np.cos(k * x - w * t) + kr * 0.01 * np.cos(-k * x - w * t + 0.7)
     x1, x2 = 1.0, 1.0 + WAVE.length / 4
     assert reflection(t, eta(x1), eta(x2), x1, x2, WAVE, (2.0, 19.0)) == pytest.approx(kr, rel=1e-6)
+
+
+def test_wavenumber_from_the_gauges_phases():
+    """Eleven gauges of a wave 15 % longer than linear theory's at the same period (eta = H/2 cos(0.85 k x - w t)
+    after the ramp, as the coarse tank showed): the phases' slope gives 0.85 k; with theory's own wave, k; fewer
+    than three gauges give None."""
+    t = np.arange(0, 12, 4e-4)
+    xs = np.linspace(0.3, 2.1, 11)
+    for factor in (0.85, 1.0):
+        reports = []
+        for x in xs:
+            eta = 0.5 * WAVE.height * np.cos(factor * WAVE.k * x - WAVE.omega * t) * (t > 4.0)
+            reports.append(analyse_gauge(t, eta, x, WAVE, (5.0, 11.0)))
+        assert fitted_wavenumber(reports, WAVE) == pytest.approx(factor * WAVE.k, rel=1e-3)
+    assert fitted_wavenumber(reports[:2], WAVE) is None

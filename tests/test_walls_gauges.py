@@ -147,3 +147,20 @@ def test_paddle_series_file_errors(tmp_path):
             (tmp_path / "paddle.csv").write_text(content)
         with pytest.raises(CaseError, match=message):
             Solver(load_case(tmp_path / "tank.toml"), "cpu")
+
+
+def test_report_skips_gauges_without_a_steady_window(tmp_path):
+    """A run too short for any gauge's steady window: `mps-warp report` says so per gauge, still plots, and exits 0."""
+    import os
+
+    from conftest import CASES
+    from mps_warp.cli import main
+    from mps_warp.report import report
+
+    out = tmp_path / "wt"
+    assert main(["run", os.path.join(CASES, "wave_tank_short.toml"), "--out", str(out), "--no-progress",
+                 "--set", "time.end=0.02", "--set", "output.vtk=false"]) == 0
+    lines = []
+    assert report(out, log=lines.append) == []
+    assert sum("not analysed" in line for line in lines) == 2
+    assert (out / "gauges.png").exists()
