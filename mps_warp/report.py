@@ -199,14 +199,16 @@ def _plot(png, t, gauges, wave, reports):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(len(reports), 1, figsize=(9, 2.6 * len(reports)), squeeze=False)
-    for ax, r in zip(axes[:, 0], reports):
-        x, eta = gauges[r.name]
+    windows = {r.name: r.window for r in reports}  # every gauge is drawn; its steady window shaded where it has one
+    order = sorted(gauges.items(), key=lambda item: item[1][0])
+    fig, axes = plt.subplots(len(order), 1, figsize=(9, 2.6 * len(order)), squeeze=False)
+    for ax, (name, (x, eta)) in zip(axes[:, 0], order):
         ax.plot(t, 1000 * eta, lw=0.8, label="mps-warp")
         ax.plot(t, 1000 * wave.elevation(x, t) * wave.ramp(np.maximum(t - x / wave.celerity, 0))[0], "k--", lw=0.8,
                 label="linear theory (ramped)")
-        ax.axvspan(*r.window, color="0.9", zorder=0)
-        ax.set_ylabel(f"{r.name} x = {x:g} m\neta [mm]")
+        if name in windows:
+            ax.axvspan(*windows[name], color="0.9", zorder=0)
+        ax.set_ylabel(f"{name} x = {x:g} m\neta [mm]")
         ax.legend(loc="upper left", fontsize=8)
     axes[-1, 0].set_xlabel("t [s]")
     fig.tight_layout()
