@@ -74,7 +74,6 @@ def main(argv=None) -> None:
             P.assemble(solver.state, solver.nlist, solver.div, case.time.dt)
         wp.synchronize_device(device)
         rows.append(("assembly + multigrid setup (launched)", us((time.perf_counter() - t0) / 5)))
-    cg_iter = 0.0
     for name, value in rows:
         print(f"| {name} | {value:9.1f} us |")
     if mg is not None:

@@ -336,7 +336,7 @@ def coarsest_factor(stencil: wp.array2d(dtype=Any), active: wp.array(dtype=wp.in
         d = a[k, k]
         for m in range(k):
             d -= a[k, m] * a[k, m]
-        if d <= a.dtype(1.0e-12) * wp.abs(a[k, k]) or d <= a.dtype(0.0):
+        if d <= a.dtype(1.0e-12) * wp.abs(a[k, k]):  # not positive (or all but cancelled)
             d = wp.abs(a[k, k]) + a.dtype(1.0e-30)
         lkk = wp.sqrt(d)
         a[k, k] = lkk

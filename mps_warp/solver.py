@@ -30,7 +30,7 @@ import warp as wp
 from .body import RigidBody
 from .errors import CaseError, SimulationError
 from .kernels import body as bk
-from .geometry import DUMMY, FLUID, KIND_NAMES, PISTON, build_particles, dummy_layers, fluid_height
+from .geometry import DUMMY, FLUID, KIND_NAMES, PISTON, build_particles, fluid_height, stroke_margin
 from .kernels import gauges as gk
 from .kernels import integration as ik
 from .kernels import neighbours as nk
@@ -109,8 +109,9 @@ class Solver:
         self.case = case
         self.device = wp.get_device(device)
         self.particles = build_particles(case)
-        check_time_step(case, fluid_height(self.particles, case.spacing))
-        self.warnings = deep_water_warnings(case, fluid_height(self.particles, case.spacing))
+        height = fluid_height(self.particles, case.spacing)
+        check_time_step(case, height)
+        self.warnings = deep_water_warnings(case, height)
         l0 = case.spacing
         mps = case.mps
         self.weight_kind = WEIGHT_KINDS[mps.weight]
@@ -129,7 +130,7 @@ class Solver:
         grid_lower, grid_upper = self.particles.lower.copy(), self.particles.upper.copy()
         grid_upper[1] = min(grid_upper[1], case.tank.height - self.particles.lower[1])
         if self.motion is not None:
-            grid_lower[0] = max(grid_lower[0], -(1 + dummy_layers(case) + 2) * l0 - self.motion.reach())
+            grid_lower[0] += stroke_margin(case) - min(self.motion.reach(), stroke_margin(case))
         self.pressure = PressureSolver(case, self.lattice, count, self.device, self.weight_kind,
                                        lower=grid_lower, upper=grid_upper)
         self.gravity = wp.vec3(*case.physics.gravity, 0.0)
