@@ -21,6 +21,7 @@ import numpy as np
 from .case import validate
 from .errors import CaseError
 from .wavemaker import regular_wave
+from .waves import piston_elevation
 
 
 @dataclass
@@ -37,6 +38,9 @@ class GaugeReport:
     period_theory: float
     harmonic_height: float = float("nan")  # 2 |A| of the least-squares first harmonic at the paddle's frequency [m]
     spectral_period: float = float("nan")  # period of the largest least-squares harmonic over 0.5-2 f_paddle [s]
+    # against the complete linear solution of the paddle's motion (waves.piston_elevation: ramp and near field)
+    harmonic_height_linear: float = float("nan")  # its first harmonic in the window, 2 |A| [m]
+    phase_lag_linear: float = float("nan")  # the simulation's first harmonic behind its [deg]
 
     def text(self) -> str:
         return (f"{self.name} (x = {self.x:g} m), window {self.window[0]:.2f}-{self.window[1]:.2f} s, {self.waves} "
@@ -45,7 +49,10 @@ class GaugeReport:
                 f"{self.period_theory:.4f}, {100 * (self.period / self.period_theory - 1):+.2f} %), phase lag "
                 f"{self.phase_lag:+.1f} deg, RMS error {self.rms_error:.3f} H/2; first harmonic H1 = "
                 f"{1000 * self.harmonic_height:.2f} mm ({100 * (self.harmonic_height / self.height_theory - 1):+.1f} %), "
-                f"spectral T = {self.spectral_period:.4f} s")
+                f"spectral T = {self.spectral_period:.4f} s" + (
+                    f"; against the complete linear solution (ramp, near field; H1 {1000 * self.harmonic_height_linear:.2f} mm): "
+                    f"H1 {100 * (self.harmonic_height / self.harmonic_height_linear - 1):+.1f} %, phase lag "
+                    f"{self.phase_lag_linear:+.1f} deg" if np.isfinite(self.phase_lag_linear) else ""))
 
 
 def spectral_period(t: np.ndarray, eta: np.ndarray, omega: float) -> float:
@@ -79,9 +86,11 @@ def smooth(t: np.ndarray, eta: np.ndarray, width: float) -> np.ndarray:
     return np.convolve(np.pad(eta, (n // 2, n - 1 - n // 2), mode="edge"), kernel, mode="valid")
 
 
-def analyse_gauge(t, eta, x, wave, window, name="gauge") -> GaugeReport:
+def analyse_gauge(t, eta, x, wave, window, name="gauge", linear=None) -> GaugeReport:
     """Heights and periods by zero up-crossings of the signal smoothed over T/20 (particle noise would add false
-    crossings); phase, RMS error, the first-harmonic height and the spectral period from the raw signal."""
+    crossings); phase, RMS error, the first-harmonic height and the spectral period from the raw signal. `linear`,
+    if given, is the complete linear solution at the gauge at the times t (waves.piston_elevation): the first
+    harmonic is compared with its too."""
     sel = (t >= window[0]) & (t <= window[1]) & np.isfinite(eta)
     ts, es = t[sel], eta[sel] - np.nanmean(eta[sel])
     if len(ts) < 10:
@@ -92,19 +101,25 @@ def analyse_gauge(t, eta, x, wave, window, name="gauge") -> GaugeReport:
     theory = wave.elevation(x, ts)
     a_sim, a_th = harmonic(ts, es, wave.omega), harmonic(ts, theory, wave.omega)
     phase = math.degrees(np.angle(a_sim / a_th)) if abs(a_sim) > 0 else float("nan")
+    height_linear = phase_linear = float("nan")
+    if linear is not None:
+        a_linear = harmonic(ts, np.asarray(linear)[sel], wave.omega)
+        height_linear = 2 * abs(a_linear)
+        phase_linear = math.degrees(np.angle(a_sim / a_linear)) if abs(a_sim) * abs(a_linear) > 0 else float("nan")
     return GaugeReport(
         name, x, window, float(np.mean(heights)) if heights else float("nan"),
         float(np.mean(np.diff(up))) if len(up) > 1 else float("nan"), len(heights), phase,
         float(np.sqrt(np.mean((eta[sel] - theory) ** 2)) / (0.5 * wave.height)), wave.height, wave.period,
-        2 * abs(a_sim), spectral_period(ts, es, wave.omega))
+        2 * abs(a_sim), spectral_period(ts, es, wave.omega), height_linear, phase_linear)
 
 
-def fitted_wavenumber(reports: list[GaugeReport], wave) -> float | None:
+def fitted_wavenumber(reports: list[GaugeReport], wave, lag: str = "phase_lag") -> float | None:
     """The simulated wave's wavenumber [1/m] from the first-harmonic phases of three or more gauges: the phase of
     the simulation is k x + lag(x), so k_sim = k + d lag / dx, fitted by least squares after unwrapping the lags in
     x order (gauges closer than half a wavelength apart unwrap unambiguously). None with fewer than three gauges or
-    a span under a quarter wavelength."""
-    rows = sorted((r.x, r.phase_lag) for r in reports if np.isfinite(r.phase_lag))
+    a span under a quarter wavelength. `lag` = "phase_lag_linear" takes the lags behind the complete linear
+    solution instead of the progressive wave (whose phase runs as k x only far from the paddle)."""
+    rows = sorted((r.x, getattr(r, lag)) for r in reports if np.isfinite(getattr(r, lag)))
     if len(rows) < 3 or rows[-1][0] - rows[0][0] < 0.25 * wave.length:
         return None
     x, lag = np.array(rows).T
@@ -165,13 +180,15 @@ def report(folder: str | Path, png: str | Path | None = None, log=print) -> list
     log(f"{folder}: run {status}; wave H = {wave.height:g} m, T = {wave.period:.4g} s, L = {wave.length:.4g} m, "
         f"depth {wave.depth:g} m, stroke S = {1000 * wave.stroke:.2f} mm, c_g = {wave.group_velocity:.3f} m/s")
     reports = []
-    for name, (x, eta) in sorted(gauges.items(), key=lambda item: item[1][0]):
+    order = sorted(gauges.items(), key=lambda item: item[1][0])
+    linear = dict(zip([name for name, _ in order], complete_linear(wave, [x for _, (x, _) in order], t)))
+    for name, (x, eta) in order:
         window = steady_window(case, wave, x, t[-1])
         if window[1] - window[0] < wave.period:
             log(f"  {name} (x = {x:g} m): its steady window {window[0]:.2f}-{window[1]:.2f} s is shorter than a "
                 "period (the run ends, or the beach's reflection arrives, too soon): not analysed")
             continue
-        r = analyse_gauge(t, eta, x, wave, window, name)
+        r = analyse_gauge(t, eta, x, wave, window, name, linear[name])
         reports.append(r)
         log("  " + r.text())
     k_sim = fitted_wavenumber(reports, wave)
@@ -180,6 +197,9 @@ def report(folder: str | Path, png: str | Path | None = None, log=print) -> list
             f"{wave.k:.3f}, {100 * (k_sim / wave.k - 1):+.1f} %), wavelength {2 * math.pi / k_sim:.3f} m (theory "
             f"{wave.length:.3f}): a wave {'longer' if k_sim < wave.k else 'shorter'} than theory's travels "
             f"{'faster' if k_sim < wave.k else 'slower'}")
+        k_linear = fitted_wavenumber(reports, wave, "phase_lag_linear")
+        log(f"  the same against the complete linear solution (ramp and near field): "
+            f"k = {k_linear:.3f} 1/m ({100 * (k_linear / wave.k - 1):+.1f} %)")
     if len(gauges) >= 2:
         (n1, (x1, e1)), (n2, (x2, e2)) = sorted(gauges.items(), key=lambda item: item[1][0])[:2]
         start = (2 * case.beach.toe - x1) / wave.group_velocity + wave.period if case.beach.enabled else 0.0
@@ -187,13 +207,20 @@ def report(folder: str | Path, png: str | Path | None = None, log=print) -> list
             kr = reflection(t, e1, e2, x1, x2, wave, (start, t[-1]))
             log(f"  reflection coefficient from {n1} and {n2} (t > {start:.2f} s): {kr:.3f}")
     png = Path(png) if png else folder / "gauges.png"
-    _plot(png, t, gauges, wave, reports)
+    _plot(png, t, gauges, linear, reports)
     log(f"  plot: {png}")
     body_report(folder, case, log)
     return reports
 
 
-def _plot(png, t, gauges, wave, reports):
+def complete_linear(wave, xs, t) -> np.ndarray:
+    """The complete linear solution (waves.piston_elevation) at the gauges xs (the paddle, the tank's left wall,
+    rests at x = 0) at the times t; frequencies up to 12 times the paddle's are kept."""
+    return piston_elevation(wave.position, np.maximum(np.asarray(xs, dtype=float), 0.0), np.maximum(t, 0.0),
+                            wave.depth, wave.g, omega_max=12 * wave.omega)
+
+
+def _plot(png, t, gauges, linear, reports):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -204,8 +231,7 @@ def _plot(png, t, gauges, wave, reports):
     fig, axes = plt.subplots(len(order), 1, figsize=(9, 2.6 * len(order)), squeeze=False)
     for ax, (name, (x, eta)) in zip(axes[:, 0], order):
         ax.plot(t, 1000 * eta, lw=0.8, label="mps-warp")
-        ax.plot(t, 1000 * wave.elevation(x, t) * wave.ramp(np.maximum(t - x / wave.celerity, 0))[0], "k--", lw=0.8,
-                label="linear theory (ramped)")
+        ax.plot(t, 1000 * linear[name], "k--", lw=0.8, label="linear theory (the paddle's motion, near field included)")
         if name in windows:
             ax.axvspan(*windows[name], color="0.9", zorder=0)
         ax.set_ylabel(f"{name} x = {x:g} m\neta [mm]")

@@ -65,3 +65,26 @@ def test_paddle_kinematics_and_ramp():
     assert np.all(np.abs(x[t < 1.6]) <= 0.5 * w.stroke * (1 - np.cos(np.pi * t[t < 1.6] / 1.6)) / 2 + 1e-15)
     from_length = PistonWave.from_length(0.029, w.length, 0.9, g=G)
     assert from_length.period == pytest.approx(0.8, rel=1e-10)
+
+
+def test_complete_linear_solution_far_field_volume_and_rest():
+    """waves.piston_elevation, the complete linear solution of a ramped piston (the report's reference): far from the
+    paddle and after the ramp it is the progressive wave; at every time the water it lifts is the volume the paddle
+    has pushed in, h X(t) (exact for an incompressible fluid, evanescent modes included); far ahead of the front
+    the water is at rest."""
+    from mps_warp.waves import piston_elevation
+
+    wave = PistonWave(0.029, 0.8, 0.9)
+    t = np.linspace(12.0, 14.0, 201)
+    eta = piston_elevation(wave.position, [3.0], t, 0.9, omega_max=12 * wave.omega)[0]
+    assert np.abs(eta - wave.elevation(3.0, t)).max() < 0.005 * 0.5 * wave.height  # measured 0.23 %
+    # The volume: fine near the paddle, where the evanescent modes decay over h / (n pi); long waves (sqrt(g h) =
+    # 3 m/s) have not reached 10 m by t = 2.3 s.
+    x = np.concatenate([np.linspace(0.0, 0.1, 400, endpoint=False), np.linspace(0.1, 10.0, 2000)])
+    for time in (1.0, 2.3):
+        lifted = np.trapezoid(piston_elevation(wave.position, x, [time], 0.9, omega_max=12 * wave.omega)[:, 0], x)
+        assert lifted == pytest.approx(0.9 * wave.position(time), rel=1e-3)  # measured 1e-5 and 2e-4; no evanescent modes: -58 %
+    early = piston_elevation(wave.position, [20.0], np.linspace(0.0, 1.0, 11), 0.9, omega_max=12 * wave.omega)
+    assert np.abs(early).max() < 1e-4 * wave.height
+    with pytest.raises(ValueError):
+        piston_elevation(wave.position, [-1.0], t, 0.9)
