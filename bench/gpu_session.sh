@@ -3,6 +3,7 @@
 # `source .device/warp-2/setup.sh`. Logs go under $OUT.
 #   bash bench/gpu_session.sh tests   # the CUDA tests (and CPU-vs-CUDA parity)
 #   bash bench/gpu_session.sh probe   # the paper-scale wave tank for 30 steps, multigrid and Jacobi
+#   bash bench/gpu_session.sh probe_tol # the same with ppe.tolerance = 1e-4 (multigrid)
 #   bash bench/gpu_session.sh sweep   # the size sweep 25k-800k (still water 0.5 m deep), and 200k uncaptured
 #   bash bench/gpu_session.sh wave    # the paper-scale wave tank to 10 s
 #   bash bench/gpu_session.sh rolling # the paper-scale rolling box to 10 s
@@ -10,6 +11,7 @@
 #   bash bench/gpu_session.sh flume   # resolution study of the short flume (h = 0.3 m), l0 = 0.01 / 0.005 / 0.0025 m
 #   bash bench/gpu_session.sh capped  # the paper-scale wave tank to 10 s with mps.gradient = capped
 #   bash bench/gpu_session.sh profile # where a PPE solve's time goes on the paper tank (bench/profile_solve.py)
+#   bash bench/gpu_session.sh standing # the standing wave's period against linear theory at l0 = 0.01 / 0.005 / 0.0025 m
 #   bash bench/gpu_session.sh study   # error against run time: the paper tank at l0 = 0.02 and 0.01 m, both forms, 8 s
 # The machine has no pyvista and `pip install -e .` does not map mps_warp.kernels there: use the tree as is.
 set -u
@@ -31,6 +33,8 @@ for what in "$@"; do
              timeout 150 python3 bench/bench_step.py --device cuda --case cases/wave_tank.toml --steps 30 --warmup 5 \
                --set ppe.preconditioner=$pc 2>&1 | grep '^|' | sed "s/wave_tank/wave_tank ($pc)/" | tee -a "$OUT/bench_cuda.txt"
            done ;;
+    probe_tol) timeout 150 python3 bench/bench_step.py --device cuda --case cases/wave_tank.toml --steps 30 --warmup 5 \
+               --set ppe.tolerance=1e-4 2>&1 | grep '^|' | sed "s/wave_tank/wave_tank (tolerance 1e-4)/" | tee -a "$OUT/bench_cuda.txt" ;;
     sweep) timeout 300 python3 bench/bench_step.py --device cuda --sizes 25000,50000,100000,200000,400000,800000 \
              --steps 30 --warmup 5 2>&1 | grep '^|' | tee -a "$OUT/bench_cuda.txt"
            timeout 100 python3 bench/bench_step.py --device cuda --sizes 200000 --steps 30 --warmup 5 --no-capture \
@@ -45,6 +49,10 @@ for what in "$@"; do
            done ;;
     profile) timeout 150 python3 bench/profile_solve.py --case cases/wave_tank.toml --device cuda --steps 10 2>&1 \
                | grep -v Warning | tee -a "$OUT/profile.txt" ;;
+    standing) for l0 in 0.01 0.005 0.0025; do
+                timeout 200 python3 bench/standing_wave.py --device cuda --spacing $l0 ${STANDING_SET:-} 2>&1 | grep '^|' \
+                  | tee -a "$OUT/standing.txt"
+              done ;;
     study) for form in symmetric_relative symmetric; do  # (before 2026-12-14: the former radii 2.1 / 4.0 l0)
              run_case "wave_l0.02_$form" cases/wave_tank.toml 120 "--set particles.spacing=0.02 --set time.dt=0.0009 --set time.end=8 --set mps.gradient=$form"
              run_case "wave_l0.01_$form" cases/wave_tank.toml 200 "--set particles.spacing=0.01 --set time.dt=0.00064 --set time.end=8 --set mps.gradient=$form"

@@ -1,0 +1,79 @@
+"""The dispersion measurement's figure: each gauge's first-harmonic phase lag behind the complete linear solution
+against x, for the runs of bench/dispersion.toml kept under docs/data (decimated gauge series), with the fitted
+wavenumbers.
+
+    python bench/dispersion_plot.py [--png docs/img/dispersion_phase.png]
+
+A wave with the right wavenumber has a lag that does not grow with x; a slope s [rad/m] means k_sim = k + s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import glob
+import math
+import os
+import re
+
+import numpy as np
+
+from mps_warp.case import parse_case
+from mps_warp.report import analyse_gauge, complete_linear, fitted_wavenumber, steady_window
+from mps_warp.wavemaker import regular_wave
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+DATA = os.path.join(HERE, "..", "docs", "data")
+
+
+def analyse(path: str):
+    d = np.load(path)
+    text = d["case"].item()
+    case = parse_case(text.decode() if isinstance(text, bytes) else str(text), [], name="dispersion")  # the spacing is an override: the analysis does not need it
+    spacing = float(re.search(r"l0_([0-9.]+)_", os.path.basename(path)).group(1))
+    wave = regular_wave(case)
+    t, xs, eta = d["time"].astype(float), d["x"], d["eta"].astype(float)
+    linear = complete_linear(wave, xs, t)
+    reports = []
+    for x, e, lin in zip(xs, eta, linear):
+        window = steady_window(case, wave, float(x), t[-1])
+        if window[1] - window[0] >= wave.period:
+            reports.append(analyse_gauge(t, e, float(x), wave, window, f"x{x:.2f}", lin))
+    return spacing, wave, reports
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--png", default=os.path.join(HERE, "..", "docs", "img", "dispersion_phase.png"))
+    a = p.parse_args(argv)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    print("| l0 [m] | gauges | k fitted [1/m] (theory 6.288) | against the complete linear solution | H1 / H1 linear at 1 m |")
+    print("|---|---|---|---|---|")
+    for path in sorted(glob.glob(os.path.join(DATA, "dispersion_l0_*_gauges.npz")), reverse=True):
+        spacing, wave, reports = analyse(path)
+        k_steady = fitted_wavenumber(reports, wave)
+        k_linear = fitted_wavenumber(reports, wave, "phase_lag_linear")
+        at1 = [r for r in reports if abs(r.x - 1.0) < 1e-6]
+        ratio = at1[0].harmonic_height / at1[0].harmonic_height_linear if at1 else float("nan")
+        print(f"| {spacing} | {len(reports)} | {k_steady:.3f} ({100 * (k_steady / wave.k - 1):+.1f} %) | "
+              f"{k_linear:.3f} ({100 * (k_linear / wave.k - 1):+.1f} %) | {ratio:.3f} |")
+        x = np.array([r.x for r in reports])
+        lag = np.degrees(np.unwrap(np.radians([r.phase_lag_linear for r in reports])))
+        ax.plot(x, lag, "o-", label=f"l0 = {spacing} m: k = {k_linear:.2f} 1/m")
+    ax.axhline(0.0, color="k", lw=0.8, label=f"linear theory, k = {2 * math.pi / 0.9992:.2f} 1/m")
+    ax.set_xlabel("gauge x [m]")
+    ax.set_ylabel("phase lag behind linear theory [deg]")
+    ax.set_title("bench/dispersion.toml, one radius 3.1 l0, H100")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(a.png, dpi=100)
+    print(f"plot: {a.png}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
