@@ -209,3 +209,85 @@ def test_decay_figures_ignore_the_noise_after_the_decay():
     assert d.period == pytest.approx(period, rel=0.02)
     assert d.decrement == pytest.approx(decrement, rel=0.1)
     assert d.extrema[-1, 0] < 2.5
+
+
+TWO_BODIES = """
+[case]
+name = "two_boxes"
+[physics]
+gravity = [0.0, -9.8]
+viscosity = 1.01e-6
+[particles]
+spacing = 0.02
+[time]
+end = 0.1
+dt = 0.001
+velocity_scale = 0.5
+[tank]
+width = 2.0
+height = 0.6
+[[fluid]]
+x = [0.0, 2.0]
+y = [0.0, 0.3]
+[[body]]
+name = "port"
+shape = "box"
+center = [0.59, 0.29]  # faces on lattice lines (l0 = 0.02 m)
+width = 0.3
+height = 0.1
+mass = 15.0
+inertia = 0.262
+angle = 10.0
+surge = "fixed"
+heave = "fixed"
+roll = "fixed"
+[[body]]
+name = "starboard"
+shape = "box"
+center = [1.41, 0.29]  # the mirror image about x = 1 m
+width = 0.3
+height = 0.1
+mass = 15.0
+inertia = 0.262
+angle = -10.0
+surge = "fixed"
+heave = "fixed"
+roll = "fixed"
+[output]
+vtk = false
+frame_interval = 0.05
+"""
+
+
+def test_two_bodies_in_one_tank_and_their_output(tmp_path):
+    """Two boxes, mirror images about the tank's centre, held at +10 and -10 deg: each gets its own particles and its
+    own bodies/<name>/ group in results.h5 with every field of docs/output.md, one value per step; they keep their
+    poses, and their moments are mirror images (equal and opposite) and restoring once the pressure has built up.
+    (Free and prescribed motions: test_fixed_and_prescribed_degrees_of_freedom and the decay test.)"""
+    import h5py
+
+    from mps_warp.cli import main
+    from mps_warp.output import BODY_FIELDS
+
+    path = tmp_path / "two.toml"
+    path.write_text(TWO_BODIES)
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--out", str(out), "--no-progress"]) == 0
+    with h5py.File(out / "results.h5") as f:
+        steps = f["steps/time"][:]
+        assert set(f["bodies"]) == {"port", "starboard"}
+        ranges = [tuple(f[f"bodies/{n}"].attrs["particles"]) for n in ("port", "starboard")]
+        assert ranges[0][1] < ranges[1][0] or ranges[1][1] < ranges[0][0]  # separate particle sets
+        for name in ("port", "starboard"):
+            g = f[f"bodies/{name}"]
+            for field in BODY_FIELDS:
+                assert g[field].shape == steps.shape and np.isfinite(g[field][:]).all(), (name, field)
+        port, star = f["bodies/port"], f["bodies/starboard"]
+        assert port["angle"][:] == pytest.approx(math.radians(10.0), abs=1e-7)
+        assert port["x"][:] == pytest.approx(0.59) and port["y"][:] == pytest.approx(0.29)
+        assert star["angle"][:] == pytest.approx(math.radians(-10.0), abs=1e-7)
+        late = steps > 0.05
+        m_port, m_star = port["torque_pressure"][late].mean(), star["torque_pressure"][late].mean()
+        print(f"\ntwo boxes: mean moments {m_port:.4f} and {m_star:.4f} N m/m")
+        assert m_port == pytest.approx(-m_star, rel=0.05)
+        assert m_port < 0  # restoring: a box heeled anticlockwise is turned back
