@@ -7,18 +7,18 @@ first harmonic at the paddle's frequency (H1 = 2 |A|) and the spectral period (t
 0.5-2 f). Zero-crossing heights are not used: at 1.5 spacings of wave height, particle noise adds false crossings.
 - With one radius of 3.1 l0 (the default since 2026-12-14): H1 / H = 0.772 at l0 = 0.02 m and 0.813 at 0.01 m
   (the resolution study); four runs at 0.02 m whose only difference is round-off-sized (ppe.tolerance 5e-7 to
-  1.25e-6) gave 0.749-0.824, spectral T 0.788-0.796 s; three more (5e-7, 1.25e-6, 2e-6, 2026-12-14) gave H1 / H
-  0.749-0.784, spectral T 0.788-0.792 s and first-harmonic phase lags of -37.7 to -48.5 deg.
+  1.25e-6) gave 0.749-0.824, spectral T 0.788-0.796 s; four more (5e-7, 7e-7, 1.25e-6, 2e-6, 2026-12-14) gave H1 / H
+  0.717-0.784, spectral T 0.784-0.792 s and first-harmonic phase lags of -34.7 to -48.5 deg.
 - CUDA against the CPU in one pytest session on an H100 (2026-12-14): H1 22.48 against 23.16 mm (-2.9 %), spectral
-  T 0.7805 against 0.7960 s (-1.9 %: the 2 % bound below has little margin; the spectral period moves in steps of
-  0.4 % and a 3-wave window resolves it poorly, hence the phase check), phase lag -41.4 against -36.1 deg.
+  T 0.7805 against 0.7960 s (-1.9 %, 0.5 % under the lowest CPU run's: the 2 % bound below has little margin; the
+  spectral period moves in steps of 0.4 % and a 3-wave window resolves it poorly, hence the phase check), phase lag -41.4 against -36.1 deg.
 - With the former radii (2.1 / 4.0 l0) the height was chaotic: two builds differing only in round-off gave
   H1 -36.0 % and -56.9 %; hence the former band of 0.30-1.10.
 So the test asserts:
 - the spectral period within 3 %;
-- 0.60 < H1 / H < 1.05: 0.15 under the lowest of the round-off spread;
+- 0.60 < H1 / H < 1.05: 0.12 under the lowest of the round-off spread;
 - CPU against CUDA: period within 2 %, H1 within 15 % (about twice the round-off spread of 0.75-0.82), phase lag
-  within 20 deg (about twice the round-off spread of 11 deg)."""
+  within 20 deg (about one and a half times the round-off spread of 14 deg)."""
 
 import os
 
