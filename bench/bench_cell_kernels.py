@@ -11,7 +11,6 @@ import sys, time
 import numpy as np, warp as wp
 from typing import Any
 from mps_warp.kernels import multigrid as mk
-from mps_warp.kernels.multigrid import stencil_index
 
 def make_up(S):
     def up_const(stencil: wp.array2d(dtype=Any), active: wp.array(dtype=wp.int32), wd: wp.array(dtype=Any), nyf: int,

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import glob
-import math
 import os
 import re
 
@@ -53,8 +52,9 @@ def main(argv=None) -> int:
     fig, ax = plt.subplots(figsize=(7, 4))
     print("| l0 [m] | gauges | k fitted [1/m] (theory 6.288) | against the complete linear solution | H1 / H1 linear at 1 m |")
     print("|---|---|---|---|---|")
-    for path in sorted(glob.glob(os.path.join(DATA, "dispersion_l0_*_gauges.npz")), reverse=True):
-        spacing, wave, reports = analyse(path)
+    runs = sorted((analyse(path) for path in glob.glob(os.path.join(DATA, "dispersion_l0_*_gauges.npz"))),
+                  key=lambda run: -run[0])  # coarsest first
+    for spacing, wave, reports in runs:
         k_steady = fitted_wavenumber(reports, wave)
         k_linear = fitted_wavenumber(reports, wave, "phase_lag_linear")
         at1 = [r for r in reports if abs(r.x - 1.0) < 1e-6]
@@ -64,7 +64,7 @@ def main(argv=None) -> int:
         x = np.array([r.x for r in reports])
         lag = np.degrees(np.unwrap(np.radians([r.phase_lag_linear for r in reports])))
         ax.plot(x, lag, "o-", label=f"l0 = {spacing} m: k = {k_linear:.2f} 1/m")
-    ax.axhline(0.0, color="k", lw=0.8, label=f"linear theory, k = {2 * math.pi / 0.9992:.2f} 1/m")
+    ax.axhline(0.0, color="k", lw=0.8, label=f"linear theory, k = {runs[0][1].k:.2f} 1/m")
     ax.set_xlabel("gauge x [m]")
     ax.set_ylabel("phase lag behind linear theory [deg]")
     ax.set_title("bench/dispersion.toml, one radius 3.1 l0, H100")

@@ -122,8 +122,8 @@ def fitted_wavenumber(reports: list[GaugeReport], wave, lag: str = "phase_lag") 
     rows = sorted((r.x, getattr(r, lag)) for r in reports if np.isfinite(getattr(r, lag)))
     if len(rows) < 3 or rows[-1][0] - rows[0][0] < 0.25 * wave.length:
         return None
-    x, lag = np.array(rows).T
-    slope = np.polyfit(x, np.unwrap(np.radians(lag)), 1)[0]
+    x, lags = np.array(rows).T
+    slope = np.polyfit(x, np.unwrap(np.radians(lags)), 1)[0]
     return float(wave.k + slope)
 
 
@@ -198,8 +198,9 @@ def report(folder: str | Path, png: str | Path | None = None, log=print) -> list
             f"{wave.length:.3f}): a wave {'longer' if k_sim < wave.k else 'shorter'} than theory's travels "
             f"{'faster' if k_sim < wave.k else 'slower'}")
         k_linear = fitted_wavenumber(reports, wave, "phase_lag_linear")
-        log(f"  the same against the complete linear solution (ramp and near field): "
-            f"k = {k_linear:.3f} 1/m ({100 * (k_linear / wave.k - 1):+.1f} %)")
+        if k_linear is not None:
+            log(f"  the same against the complete linear solution (ramp and near field): "
+                f"k = {k_linear:.3f} 1/m ({100 * (k_linear / wave.k - 1):+.1f} %)")
     if len(gauges) >= 2:
         (n1, (x1, e1)), (n2, (x2, e2)) = sorted(gauges.items(), key=lambda item: item[1][0])[:2]
         start = (2 * case.beach.toe - x1) / wave.group_velocity + wave.period if case.beach.enabled else 0.0

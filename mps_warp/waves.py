@@ -63,8 +63,8 @@ def piston_elevation(position, x, t, depth: float, g: float = 9.81, omega_max: f
     dt = 0.25 * math.pi / omega_max  # 4 samples per period of the highest frequency kept
     t_end = float(t.max())
     ts = np.arange(0.0, t_end + 1.0 + pad, dt)
-    end = np.clip((ts - t_end) / 1.0, 0.0, 1.0)
-    paddle = np.asarray(position(ts), dtype=float) * 0.5 * (1.0 + np.cos(math.pi * end)) * (ts <= t_end + 1.0)
+    end = np.clip(ts - t_end, 0.0, 1.0)  # 0 up to t_end, 1 from a second later
+    paddle = np.asarray(position(ts), dtype=float) * 0.5 * (1.0 + np.cos(math.pi * end))
     spectrum = np.fft.rfft(paddle)
     omega = 2 * math.pi * np.fft.rfftfreq(len(ts), dt)
     keep = (omega > 0) & (omega < omega_max)
@@ -75,8 +75,7 @@ def piston_elevation(position, x, t, depth: float, g: float = 9.81, omega_max: f
     tiny = 1e-9  # tan's pole and zero bound each evanescent root
     low, high = np.broadcast_arrays(((n - 0.5) * math.pi + tiny) / depth, (n * math.pi - tiny) / depth, w)[:2]
     kn = _bisect(lambda k: w**2 + g * k * np.tan(k * depth), low, high)
-    kh = np.minimum(k0 * depth, 300.0)  # the ratio is 2 to machine precision long before cosh overflows
-    f0 = 2.0 * (np.cosh(2 * kh) - 1.0) / (np.sinh(2 * kh) + 2 * kh)
+    f0 = piston_transfer(k0 * depth)
     knh = kn * depth
     fn = 2.0 * (1.0 - np.cos(2 * knh)) / (np.sin(2 * knh) + 2 * knh)
     eta = np.empty((len(x), len(t)))
@@ -88,11 +87,11 @@ def piston_elevation(position, x, t, depth: float, g: float = 9.81, omega_max: f
     return eta
 
 
-def piston_transfer(kh: float) -> float:
-    """Biesel's H/S for a piston wavemaker."""
-    if kh > 350:
-        return 2.0  # cosh/sinh overflow; the ratio is 2 to machine precision long before
-    return 2.0 * (math.cosh(2 * kh) - 1.0) / (math.sinh(2 * kh) + 2 * kh)
+def piston_transfer(kh):
+    """Biesel's H/S for a piston wavemaker (kh a number or an array)."""
+    kh = np.minimum(kh, 350.0)  # cosh/sinh overflow beyond; the ratio is 2 to machine precision long before
+    ratio = 2.0 * (np.cosh(2 * kh) - 1.0) / (np.sinh(2 * kh) + 2 * kh)
+    return float(ratio) if np.ndim(ratio) == 0 else ratio
 
 
 def group_velocity(k: float, depth: float, g: float = 9.81) -> float:
