@@ -1,6 +1,7 @@
 """Command line: `mps-warp run CASE.toml [--device cpu|cuda|cuda:N] [--out DIR] [--set KEY=VALUE ...]`.
 
-Exit status: 0 done, 2 bad input (nothing written), 3 the run stopped (a diagnosis in results.h5), 1 other.
+Exit status: 0 done, 2 bad input (nothing written), 3 the run stopped (a diagnosis in results.h5), 4 `compare` found
+the runs different, 1 other.
 """
 
 from __future__ import annotations
@@ -34,6 +35,14 @@ def _parser() -> argparse.ArgumentParser:
     rep = sub.add_parser("report", help="wave gauges of a finished run against linear theory (PNG and figures)")
     rep.add_argument("run", help="output folder of a run (holds results.h5)")
     rep.add_argument("--png", default=None, help="plot file (default RUN/gauges.png)")
+    cmp = sub.add_parser("compare", help="compare two runs of a case: gauge and body histories within bounds "
+                                         "(exit 4 if they differ)")
+    cmp.add_argument("run_a", help="the reference run's folder (e.g. the plain, unoptimised run)")
+    cmp.add_argument("run_b", help="the run to check")
+    cmp.add_argument("--from", dest="start", type=float, default=None, metavar="T",
+                     help="compare from T seconds on (default: the end of the wavemaker's ramp, else 0)")
+    cmp.add_argument("--amplitude", type=float, default=0.05, help="bound on |B/A - 1| of each first harmonic")
+    cmp.add_argument("--phase", type=float, default=10.0, help="bound on the phase of B behind A [deg]")
     sub.add_parser("keys", help="print the reference of every case key (Markdown)")
     return p
 
@@ -51,6 +60,11 @@ def main(argv: list[str] | None = None) -> int:
 
             report(args.run, args.png)
             return 0
+        if args.command == "compare":
+            from .compare import EXIT_DIFFERENT, compare
+
+            agree, _ = compare(args.run_a, args.run_b, args.start, args.amplitude, args.phase)
+            return 0 if agree else EXIT_DIFFERENT
         if args.command == "run" and args.restart is not None:
             if args.case is not None or args.overrides or args.out is not None:
                 raise CaseError("--restart DIR continues the run in DIR with its own case: give no CASE, --set "
