@@ -15,6 +15,7 @@ limit=$1; shift
 L01="--set particles.spacing=0.01 --set time.dt=0.00064"
 OLD="--set mps.gradient=symmetric_relative --set mps.re_density=2.1 --set mps.re_laplacian=4.0"
 RE5="--set mps.re_density=5.0 --set mps.re_laplacian=5.0"  # one radius of 5.0 l0 (the dispersion candidate, docs/wave_tank.md)
+PAIR5="--set mps.re_density=5.0 --set mps.re_laplacian=3.1"  # 5.0 l0 for density and gradient, the PPE's 3.1 l0 (its cost)
 job_args() {  # JOB -> "case file|extra --set options". The cases as shipped use one radius of 3.1 l0 (2026-12-14).
   case $1 in
     wave)                 echo "cases/wave_tank.toml|" ;;
@@ -28,6 +29,8 @@ job_args() {  # JOB -> "case file|extra --set options". The cases as shipped use
     disp_0.004)           echo "bench/dispersion.toml|" ;;
     disp_0.01_re5)        echo "bench/dispersion.toml|$L01 $RE5" ;;
     disp_0.004_re5)       echo "bench/dispersion.toml|$RE5" ;;
+    disp_0.01_pair5)      echo "bench/dispersion.toml|$L01 $PAIR5" ;;
+    disp_0.004_pair5)     echo "bench/dispersion.toml|$PAIR5" ;;
     rolling_re5)          echo "cases/rolling_box.toml|$RE5" ;;
     decay_re5)            echo "cases/roll_decay.toml|$RE5" ;;
     smoke)                echo "cases/rolling_box.toml|--set particles.spacing=0.02 --set time.dt=0.0009 --set time.end=0.1" ;;
