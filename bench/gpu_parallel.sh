@@ -31,6 +31,7 @@ job_args() {  # JOB -> "case file|extra --set options". The cases as shipped use
     disp_0.004_re5)       echo "bench/dispersion.toml|$RE5" ;;
     disp_0.01_pair5)      echo "bench/dispersion.toml|$L01 $PAIR5" ;;
     disp_0.004_pair5)     echo "bench/dispersion.toml|$PAIR5" ;;
+    disp10_0.004_pair5)   echo "bench/dispersion.toml|--set time.end=10 $PAIR5" ;;  # the paper's 10 s, eleven gauges
     rolling_re5)          echo "cases/rolling_box.toml|$RE5" ;;
     decay_re5)            echo "cases/roll_decay.toml|$RE5" ;;
     smoke)                echo "cases/rolling_box.toml|--set particles.spacing=0.02 --set time.dt=0.0009 --set time.end=0.1" ;;
