@@ -146,8 +146,11 @@ def store_pressure(x: wp.array(dtype=Any), clamp_negative: int, p: wp.array(dtyp
 
 
 @wp.kernel
-def copy_dummy_pressure(kind: wp.array(dtype=wp.int32), parent: wp.array(dtype=wp.int32), p: wp.array(dtype=float)):
-    """A dummy particle takes the pressure of its parent wall particle."""
+def copy_dummy_pressure(kind: wp.array(dtype=wp.int32), parent: wp.array(dtype=wp.int32), x: wp.array(dtype=wp.vec3),
+                        rho_g: wp.vec3, p: wp.array(dtype=float)):
+    """A dummy particle takes the pressure of its parent wall particle, plus rho g . (x_dummy - x_wall): zero for
+    walls.dummy_pressure = 'wall', the hydrostatic increase over the distance between them for 'hydrostatic'."""
     i = wp.tid()
     if kind[i] == DUMMY:
-        p[i] = p[parent[i]]
+        j = parent[i]
+        p[i] = p[j] + wp.dot(rho_g, x[i] - x[j])

@@ -49,7 +49,9 @@ class PressureSolver:
         self.warm = ppe.warm_start
         self.air = int(ppe.air_ghosts)
         self.clamp = 1 if ppe.negative_pressure == "clamp" else 0
-        self.dummy_pressure = case.walls.dummy_pressure == "wall"
+        self.dummy_pressure = case.walls.dummy_pressure in ("wall", "hydrostatic")
+        g = case.physics.gravity if case.walls.dummy_pressure == "hydrostatic" else (0.0, 0.0)
+        self.dummy_rho_g = wp.vec3(self.rho * g[0], self.rho * g[1], 0.0)
         self.b = wp.zeros(count, dtype=self.dtype, device=device)
         self.x = wp.zeros(count, dtype=self.dtype, device=device)
         self.diag = wp.ones(count, dtype=self.dtype, device=device)
@@ -108,7 +110,7 @@ class PressureSolver:
         nodes, so no host synchronisation) and replayed; it is captured again when an array it uses is
         reallocated. On the CPU the same calls run directly."""
         if CAPTURE_SOLVE and self.device.is_cuda and wp.is_conditional_graph_supported():
-            key = tuple(a.ptr for a in (state.kind, state.surface, state.p, state.parent, self.coef, self.row))
+            key = tuple(a.ptr for a in (state.kind, state.surface, state.p, state.parent, state.x, self.coef, self.row))
             if self._graph is None or self._graph_key != key:
                 with wp.ScopedCapture(device=self.device) as capture:
                     self._solve(state)
@@ -127,7 +129,7 @@ class PressureSolver:
         wp.launch(pk.store_pressure, dim=state.count, device=self.device, inputs=[self.x, self.clamp, state.p])
         if self.dummy_pressure:
             wp.launch(pk.copy_dummy_pressure, dim=state.count, device=self.device,
-                      inputs=[state.kind, state.parent, state.p])
+                      inputs=[state.kind, state.parent, state.x, self.dummy_rho_g, state.p])
 
     def result(self) -> SolveResult:
         return self.cg.result()

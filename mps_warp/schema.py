@@ -150,8 +150,10 @@ SECTIONS: dict[str, tuple[str, list[Key]]] = {
         _k("dummy_layers", "int", 0, "Dummy layers behind the wall layer; 0: ceil(largest radius) - 1, enough to "
            "complete every support of the wall layer (3 for re_laplacian = 4.0).", "", low=0, high=8),
         _k("dummy_pressure", "str", "wall", "'wall': a dummy particle takes the pressure of its nearest wall "
-           "particle and enters the pressure gradient; 'none': dummies are left out of the gradient.",
-           choices=("wall", "none")),
+           "particle and enters the pressure gradient; 'hydrostatic': the same plus rho g . (x_dummy - x_wall), the "
+           "hydrostatic increase over the distance between them (for density radii that reach several dummy "
+           "layers); 'none': dummies are left out of the gradient.",
+           choices=("wall", "hydrostatic", "none")),
     ]),
     "tank": ("A rectangular tank, inner corner at (0, 0): walls at the bottom and both sides.", [
         _k("width", "float", REQUIRED, "Inner width.", "m", low=0.0, low_open=True),

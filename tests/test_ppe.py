@@ -78,3 +78,21 @@ def test_source_term_is_eq_10(device):
     np.testing.assert_allclose(b[unknown], (-S / L.laplacian_coefficient)[unknown], rtol=1e-5,
                                atol=1e-6 * np.abs(b).max())
     assert np.all(b[~unknown] == 0)
+
+
+def test_dummy_pressure_wall_and_hydrostatic(device):
+    """walls.dummy_pressure: 'wall' copies the parent wall particle's pressure into each dummy; 'hydrostatic' adds
+    rho g . (x_dummy - x_wall), i.e. rho |g| times the depth of the dummy under its wall particle."""
+    from mps_warp.geometry import DUMMY
+
+    for mode in ("wall", "hydrostatic"):
+        s = Solver(parse_case(SMALL + f"[walls]\ndummy_pressure = '{mode}'\n"), device)
+        s.step()
+        kind, parent = s.particles.kind, s.state.parent.numpy()
+        x, p = s.state.x.numpy(), s.state.p.numpy().astype(float)
+        dummy = np.flatnonzero(kind == DUMMY)
+        extra = p[dummy] - p[parent[dummy]]
+        expected = 0.0 if mode == "wall" else 1000.0 * 9.81 * (x[parent[dummy], 1] - x[dummy, 1])
+        np.testing.assert_allclose(extra, expected, atol=1e-6 * max(1.0, p.max()))
+        if mode == "hydrostatic":  # the dummies under the bottom wall carry up to rho g (layers l0) more
+            assert expected.max() > 0.9 * 1000.0 * 9.81 * s.case.spacing
