@@ -114,7 +114,8 @@ class BodyGeometry:
         return self.cog + rotate(self.polygon - self.cog, self.angle)
 
 
-def build_body(spec, index: int, l0: float, dummy_layers: int, fluid_density: float, from_lattice) -> BodyGeometry:
+def build_body(spec, index: int, l0: float, dummy_layers: int, fluid_density: float, from_lattice,
+               wall_layers: int = 1) -> BodyGeometry:
     """The particles and mass properties of [[body]] number `index`. from_lattice(x0, x1, y0, y1) gives the
     lattice site centres (X, Y) covering a box, so that an upright body lies on the fluid's lattice."""
     where = f"body[{index}]"
@@ -141,8 +142,8 @@ def build_body(spec, index: int, l0: float, dummy_layers: int, fluid_density: fl
         raise CaseError(f"{where} holds fewer than 4 lattice sites at particles.spacing = {l0:g} m: make it larger "
                         f"or the spacing finer")
     layer = distance_transform_cdt(inside, metric="chessboard")
-    keep = inside & (layer <= 1 + dummy_layers)
-    kind = np.where(layer[keep] == 1, WALL_KIND, DUMMY_KIND).astype(np.int32)
+    keep = inside & (layer <= wall_layers + dummy_layers)
+    kind = np.where(layer[keep] <= wall_layers, WALL_KIND, DUMMY_KIND).astype(np.int32)
     pts = np.stack([X[keep], Y[keep]], axis=1)
     if spec.mass > 0:
         mass = spec.mass

@@ -3,9 +3,9 @@
 Lattice sites are cell centres, x = (i + 1/2) l0 with the tank's inner corner at (0, 0), so the tank's inner
 faces and a fluid block's edges lie half a spacing outside the outermost particles. The geometry is a mask
 of solid sites: the tank (everything outside its inner rectangle), the beach and any other solid. The
-chessboard distance of a solid site to the nearest open site is its layer: layer 1 is WALL (in the PPE),
-layers 2 to 1 + dummy_layers are DUMMY (fill the supports; their pressure is copied from the nearest wall
-particle, `parent`), deeper sites are not needed and left out. Water is every site of a [[fluid]] block
+chessboard distance of a solid site to the nearest open site is its layer: layers 1 to walls.wall_layers (1 by
+default) are WALL (in the PPE), the next dummy_layers are DUMMY (fill the supports; their pressure is copied
+from the nearest wall particle, `parent`), deeper sites are not needed and left out. Water is every site of a [[fluid]] block
 that is not solid, so a block may run into the beach.
 
 Solid sites belong to a motion group: 0 is fixed, 1 is the piston wavemaker (the tank's left wall above the
@@ -69,8 +69,13 @@ def aligned(value: float, spacing: float, what: str) -> int:
 
 
 def dummy_layers(case) -> int:
-    """`walls.dummy_layers`, or enough to complete every support of a wall particle: ceil(max re) - 1."""
+    """`walls.dummy_layers`, or enough to complete every support of the deepest wall layer: ceil(max re) - 1."""
     return case.walls.dummy_layers or int(math.ceil(max(case.mps.re_density, case.mps.re_laplacian) - 1e-9)) - 1
+
+
+def solid_layers(case) -> int:
+    """Wall and dummy layers together."""
+    return case.walls.wall_layers + dummy_layers(case)
 
 
 def beach_polygon(case) -> np.ndarray | None:
@@ -102,7 +107,7 @@ def build_particles(case) -> Particles:
     """All particles of a case, fluid first, then walls and dummies; raises CaseError if the geometry does not fit."""
     l0 = case.spacing
     tank = case.tank
-    layers = 1 + dummy_layers(case)
+    layers = solid_layers(case)
     nx = cells(tank.width, l0, "tank.width")
     ny = cells(tank.height, l0, "tank.height")
     sites = (nx + 2 * layers) * (ny + 2 * layers)
@@ -142,11 +147,11 @@ def build_particles(case) -> Particles:
             raise CaseError(f"{where} overlaps an earlier [[fluid]] block; give blocks that do not share area")
         water |= block_sites
     water &= ~solid
-    bodies = _build_bodies(case, layers - 1, X, Y, solid, water)
+    bodies = _build_bodies(case, X, Y, solid, water)
     if not water.any():
         raise CaseError("the [[fluid]] blocks hold no water particle (they lie inside solids)")
-    wall = solid & (layer == 1)
-    dummy = solid & (layer >= 2) & (layer <= layers)
+    wall = solid & (layer >= 1) & (layer <= case.walls.wall_layers)
+    dummy = solid & (layer > case.walls.wall_layers) & (layer <= layers)
     order = [water, wall, dummy]
     x = np.concatenate([np.stack([X[m], Y[m], np.zeros(m.sum())], axis=1) for m in order])
     kind = np.concatenate([np.full(m.sum(), k, dtype=np.int32) for k, m in zip((FLUID, WALL, DUMMY), order)])
@@ -174,7 +179,7 @@ def build_particles(case) -> Particles:
                      body_index=body_index)
 
 
-def _build_bodies(case, dummy_layers: int, X, Y, solid, water) -> list:
+def _build_bodies(case, X, Y, solid, water) -> list:
     """The [[body]] particles; removes from `water` the sites a body covers or comes closer to than l0/2."""
     from .body import build_body, distance_to_outline
 
@@ -191,7 +196,8 @@ def _build_bodies(case, dummy_layers: int, X, Y, solid, water) -> list:
     solid_points = np.stack([X[solid], Y[solid]], axis=1)
     tree = cKDTree(solid_points) if len(solid_points) else None
     for k, spec in enumerate(case.body):
-        b = build_body(spec, k, l0, dummy_layers, case.physics.density, from_lattice)
+        b = build_body(spec, k, l0, dummy_layers(case), case.physics.density, from_lattice,
+                       case.walls.wall_layers)
         where = f"body[{k}] ({b.name})"
         lo, hi = b.x.min(axis=0), b.x.max(axis=0)
         if lo[0] < 0 or hi[0] > tank.width or lo[1] < 0 or hi[1] > tank.height:

@@ -146,9 +146,11 @@ SECTIONS: dict[str, tuple[str, list[Key]]] = {
         _k("restitution", "float", 0.2, "Coefficient of restitution of the normal relative velocity.", "",
            low=0.0, high=1.0),
     ]),
-    "walls": ("Wall model: one layer of wall particles in the PPE, dummy layers behind it.", [
-        _k("dummy_layers", "int", 0, "Dummy layers behind the wall layer; 0: ceil(largest radius) - 1, enough to "
-           "complete every support of the wall layer (3 for re_laplacian = 4.0).", "", low=0, high=8),
+    "walls": ("Wall model: layers of wall particles in the PPE, dummy layers behind them.", [
+        _k("wall_layers", "int", 1, "Layers of wall particles that take part in the PPE (their pressure is "
+           "solved); a second layer gives the gradient solved pressures deeper behind a wall.", "", low=1, high=4),
+        _k("dummy_layers", "int", 0, "Dummy layers behind the wall layers; 0: ceil(largest radius) - 1, enough to "
+           "complete every support of the deepest wall layer (3 for re_laplacian = 4.0).", "", low=0, high=8),
         _k("dummy_pressure", "str", "wall", "'wall': a dummy particle takes the pressure of its nearest wall "
            "particle and enters the pressure gradient; 'hydrostatic': the same plus rho g . (x_dummy - x_wall), the "
            "hydrostatic increase over the distance between them (for density radii that reach several dummy "

@@ -291,3 +291,26 @@ def test_two_bodies_in_one_tank_and_their_output(tmp_path):
         print(f"\ntwo boxes: mean moments {m_port:.4f} and {m_star:.4f} N m/m")
         assert m_port == pytest.approx(-m_star, rel=0.05)
         assert m_port < 0  # restoring: a box heeled anticlockwise is turned back
+
+
+def test_wall_layers_in_the_tank_and_the_body():
+    """walls.wall_layers = 2: the two outer solid layers of the tank and of a body are WALL (in the PPE), the dummy
+    layers behind them complete the supports (wall_layers + ceil(re) - 1 solid layers), every dummy's parent is a
+    wall particle of its own group."""
+    from mps_warp.geometry import DUMMY, WALL, dummy_layers, solid_layers
+
+    one, two = (build_particles(load_case(HEEL, ["body[0].angle=0", f"walls.wall_layers={k}"])) for k in (1, 2))
+    case = load_case(HEEL, ["walls.wall_layers=2"])
+    assert solid_layers(case) == 2 + dummy_layers(case)
+    l0 = case.spacing
+    for p in (one, two):
+        walls, dummies = p.kind == WALL, p.kind == DUMMY
+        assert (p.kind[p.parent[dummies]] == WALL).all() and (p.group[p.parent[dummies]] == p.group[dummies]).all()
+    # the tank's bottom: wall rows at y = -l0/2 (and -3 l0/2 with two layers), dummies below
+    for p, rows in ((one, 1), (two, 2)):
+        bottom = (p.x[:, 0] > 0.1) & (p.x[:, 0] < 0.2) & (p.x[:, 1] < 0)
+        depth = np.round(-p.x[bottom, 1] / l0 - 0.5).astype(int)  # 0 for the first solid row
+        assert (p.kind[bottom][depth < rows] == WALL).all() and (p.kind[bottom][depth >= rows] == DUMMY).all()
+        assert depth.max() == rows + dummy_layers(case) - 1
+    body1, body2 = (p.kind[p.body_index[0]] for p in (one, two))
+    assert len(body2) >= len(body1) and (body2 == WALL).sum() > 1.8 * (body1 == WALL).sum()
