@@ -96,7 +96,7 @@ def test_wave_tank_case_runs_its_pipeline(tmp_path):
 
     out = tmp_path / "wt"
     code = main(["run", os.path.join(CASES, "wave_tank_coarse.toml"), "--out", str(out), "--no-progress",
-                 "--set", "time.end=0.027", "--set", "output.vtk=false"])
+                 "--set", "time.end=0.039", "--set", "output.vtk=false"])  # 30 steps of 1.3 ms
     assert code == 0
     with h5py.File(out / "results.h5") as f:
         assert f.attrs["status"] == "complete"
