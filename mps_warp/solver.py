@@ -56,20 +56,21 @@ GRADIENTS = {"symmetric": ok.GRADIENT_SYMMETRIC, "minimum": ok.GRADIENT_MINIMUM,
 SURFACE_METHODS = {"density": sk.SURFACE_BY_DENSITY, "asymmetry": sk.SURFACE_BY_ASYMMETRY}
 
 
-# The paper's symmetric gradient with the usual pair of radii (2.1 l0 for the density and gradient, 4.0 l0 for the
-# Laplacian) blew up in 90 and 225 spacings of water (t = 0.074 s and 0.024 s, H100) and ran at 45: cases deeper
-# than this get a warning at the start (docs/numerics.md).
+# The paper's symmetric gradient with a density radius under the Laplacian's (the usual pair: 2.1 l0 for the density
+# and gradient, 4.0 l0 for the Laplacian) blew up in 90 and 225 spacings of water (t = 0.074 s and 0.024 s, H100) and
+# ran at 45: cases deeper than this get a warning at the start. One radius, and 5.0 / 3.1, are stable there
+# (docs/numerics.md).
 DEEP_WATER_SPACINGS = 60
 
 
 def deep_water_warnings(case, height: float) -> list[str]:
     """Advice printed at the start of a run for a scheme known to fail at the case's depth."""
     mps, rows = case.mps, height / case.spacing
-    if mps.gradient == "symmetric" and mps.re_density != mps.re_laplacian and rows > DEEP_WATER_SPACINGS:
-        return [f"the water is {rows:.0f} spacings deep and mps.gradient = 'symmetric' has two radii "
-                f"(re_density {mps.re_density:g}, re_laplacian {mps.re_laplacian:g} l0): this blew up at 90 and 225 "
-                f"spacings (docs/numerics.md); one radius (mps.re_density = mps.re_laplacian = 3.1) ran the paper's "
-                f"225-spacing tank to 10 s"]
+    if mps.gradient == "symmetric" and mps.re_density < mps.re_laplacian and rows > DEEP_WATER_SPACINGS:
+        return [f"the water is {rows:.0f} spacings deep and mps.gradient = 'symmetric' has a density radius under "
+                f"the Laplacian's (re_density {mps.re_density:g}, re_laplacian {mps.re_laplacian:g} l0): 2.1 / 4.0 "
+                f"blew up at 90 and 225 spacings (docs/numerics.md); one radius (mps.re_density = mps.re_laplacian "
+                f"= 3.1) ran the paper's 225-spacing tank to 10 s"]
     return []
 
 

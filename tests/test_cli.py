@@ -60,11 +60,12 @@ DEEP = MINIMAL.replace("height = 0.2", "height = 0.9").replace("dt = 0.001", "dt
 
 
 @pytest.mark.parametrize("overrides,warned", [
-    (["mps.re_density=2.1", "mps.re_laplacian=4.0"], True),  # the symmetric gradient, two radii, 70 spacings deep
+    (["mps.re_density=2.1", "mps.re_laplacian=4.0"], True),  # the symmetric gradient, 2.1 / 4.0, 70 spacings deep
     ([], False),  # one radius, the default
+    (["mps.re_density=5.0"], False),  # a density radius above the Laplacian's: stable at 225 spacings
     (["mps.gradient=symmetric_relative"], False),
 ])
-def test_deep_water_with_two_radii_is_warned(tmp_path, capsys, overrides, warned):
+def test_deep_water_with_a_small_density_radius_is_warned(tmp_path, capsys, overrides, warned):
     args = ["check", write(tmp_path, DEEP)]
     for o in overrides:
         args += ["--set", o]
