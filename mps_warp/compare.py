@@ -10,7 +10,7 @@ over the common times from `--from` on (default: the end of the wavemaker's ramp
 - the RMS difference, divided by the first-harmonic amplitude of A.
 The runs agree when every amplitude ratio is within `--amplitude` of 1 and every phase within `--phase` degrees;
 the RMS difference is printed, not judged (it adds the two). Exit status 0 when they agree, 4 when they do not,
-2 when they cannot be compared (no common series, different cases' time steps).
+2 when they cannot be compared (a folder without results.h5, no common series, too few common samples).
 """
 
 from __future__ import annotations
@@ -96,7 +96,7 @@ def compare_series(name: str, ta, ya, tb, yb, start: float, omega: float | None)
 def compare(run_a, run_b, start: float | None = None, amplitude_tol: float = 0.05, phase_tol: float = 10.0,
             log=print) -> tuple[bool, list[SeriesComparison]]:
     case_a, series_a, status_a = _series(Path(run_a))
-    case_b, series_b, status_b = _series(Path(run_b))
+    _, series_b, status_b = _series(Path(run_b))
     common = [name for name in series_a if name in series_b]
     if not common:
         raise CaseError(f"{run_a} and {run_b} have no gauge or body in common: nothing to compare")

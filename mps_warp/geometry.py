@@ -4,9 +4,9 @@ Lattice sites are cell centres, x = (i + 1/2) l0 with the tank's inner corner at
 faces and a fluid block's edges lie half a spacing outside the outermost particles. The geometry is a mask
 of solid sites: the tank (everything outside its inner rectangle), the beach and any other solid. The
 chessboard distance of a solid site to the nearest open site is its layer: layers 1 to walls.wall_layers (1 by
-default) are WALL (in the PPE), the next dummy_layers are DUMMY (fill the supports; their pressure is copied
-from the nearest wall particle, `parent`), deeper sites are not needed and left out. Water is every site of a [[fluid]] block
-that is not solid, so a block may run into the beach.
+default) are WALL (in the PPE), the next dummy_layers are DUMMY (fill the supports; their pressure comes from the
+nearest wall particle, `parent`, walls.dummy_pressure), deeper sites are not needed and left out. Water is every
+site of a [[fluid]] block that is not solid, so a block may run into the beach.
 
 Solid sites belong to a motion group: 0 is fixed, 1 is the piston wavemaker (the tank's left wall above the
 bottom) when the case has one. A moving group is a rigid body whose particles follow a prescribed motion.
@@ -150,7 +150,7 @@ def build_particles(case) -> Particles:
     bodies = _build_bodies(case, X, Y, solid, water)
     if not water.any():
         raise CaseError("the [[fluid]] blocks hold no water particle (they lie inside solids)")
-    wall = solid & (layer >= 1) & (layer <= case.walls.wall_layers)
+    wall = solid & (layer <= case.walls.wall_layers)
     dummy = solid & (layer > case.walls.wall_layers) & (layer <= layers)
     order = [water, wall, dummy]
     x = np.concatenate([np.stack([X[m], Y[m], np.zeros(m.sum())], axis=1) for m in order])

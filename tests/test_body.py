@@ -304,7 +304,7 @@ def test_wall_layers_in_the_tank_and_the_body():
     assert solid_layers(case) == 2 + dummy_layers(case)
     l0 = case.spacing
     for p in (one, two):
-        walls, dummies = p.kind == WALL, p.kind == DUMMY
+        dummies = p.kind == DUMMY
         assert (p.kind[p.parent[dummies]] == WALL).all() and (p.group[p.parent[dummies]] == p.group[dummies]).all()
     # the tank's bottom: wall rows at y = -l0/2 (and -3 l0/2 with two layers), dummies below
     for p, rows in ((one, 1), (two, 2)):
