@@ -13,9 +13,9 @@ export PYTHONPATH=${PYTHONPATH:-}:$PWD
 ln -sfn ../kernels mps_warp/kernels
 limit=$1; shift
 L01="--set particles.spacing=0.01 --set time.dt=0.00064"
-OLD="--set mps.gradient=symmetric_relative --set mps.re_density=2.1 --set mps.re_laplacian=4.0"
-RE5="--set mps.re_density=5.0 --set mps.re_laplacian=5.0"  # one radius of 5.0 l0 (the dispersion candidate, docs/wave_tank.md)
-PAIR5="--set mps.re_density=5.0 --set mps.re_laplacian=3.1"  # 5.0 l0 for density and gradient, the PPE's 3.1 l0 (its cost)
+OLD="--set mps.gradient=symmetric_relative --set mps.re_density=2.1 --set mps.re_gradient=2.1 --set mps.re_laplacian=4.0"
+RE5="--set mps.re_density=5.0 --set mps.re_gradient=5.0 --set mps.re_laplacian=5.0"  # one radius of 5.0 l0 (the dispersion candidate, docs/wave_tank.md)
+PAIR5="--set mps.re_density=5.0 --set mps.re_gradient=5.0 --set mps.re_laplacian=3.1"  # 5.0 l0 for density and gradient, the PPE's 3.1 l0 (its cost)
 CAND="$PAIR5 --set collision.distance=0.8 --set walls.dummy_pressure=hydrostatic"  # the candidate default (2026-12-15)
 job_args() {  # JOB -> "case file|extra --set options". The cases as shipped use one radius of 3.1 l0 (2026-12-14).
   case $1 in

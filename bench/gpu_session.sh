@@ -39,10 +39,10 @@ for what in "$@"; do
     probe_mg) timeout 150 python3 bench/bench_step.py --device cuda --case cases/wave_tank.toml --steps 30 --warmup 5 \
                2>&1 | grep '^|' | sed "s/wave_tank/wave_tank (multigrid)/" | tee -a "$OUT/bench_cuda.txt" ;;
     probe_re5) timeout 150 python3 bench/bench_step.py --device cuda --case cases/wave_tank.toml --steps 30 --warmup 5 \
-               --set mps.re_density=5.0 --set mps.re_laplacian=5.0 2>&1 | grep '^|' \
+               --set mps.re_density=5.0 --set mps.re_gradient=5.0 --set mps.re_laplacian=5.0 2>&1 | grep '^|' \
                | sed "s/wave_tank/wave_tank (one radius 5.0 l0)/" | tee -a "$OUT/bench_cuda.txt" ;;
     probe_pair5) timeout 150 python3 bench/bench_step.py --device cuda --case cases/wave_tank.toml --steps 30 --warmup 5 \
-               --set mps.re_density=5.0 --set mps.re_laplacian=3.1 2>&1 | grep '^|' \
+               --set mps.re_density=5.0 --set mps.re_gradient=5.0 --set mps.re_laplacian=3.1 2>&1 | grep '^|' \
                | sed "s/wave_tank/wave_tank (re_density 5.0, re_laplacian 3.1 l0)/" | tee -a "$OUT/bench_cuda.txt" ;;
     probe_tol) timeout 150 python3 bench/bench_step.py --device cuda --case cases/wave_tank.toml --steps 30 --warmup 5 \
                --set ppe.tolerance=1e-4 2>&1 | grep '^|' | sed "s/wave_tank/wave_tank (tolerance 1e-4)/" | tee -a "$OUT/bench_cuda.txt" ;;

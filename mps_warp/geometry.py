@@ -70,7 +70,8 @@ def aligned(value: float, spacing: float, what: str) -> int:
 
 def dummy_layers(case) -> int:
     """`walls.dummy_layers`, or enough to complete every support of the deepest wall layer: ceil(max re) - 1."""
-    return case.walls.dummy_layers or int(math.ceil(max(case.mps.re_density, case.mps.re_laplacian) - 1e-9)) - 1
+    mps = case.mps
+    return case.walls.dummy_layers or int(math.ceil(max(mps.re_density, mps.re_laplacian, mps.re_gradient) - 1e-9)) - 1
 
 
 def solid_layers(case) -> int:

@@ -38,14 +38,16 @@ def lattice_offsets(spacing: float, radius: float, dimensions: int) -> np.ndarra
 
 @dataclass(frozen=True)
 class LatticeConstants:
-    """The constants the operators need, for one spacing, dimension count and pair of radii."""
+    """The constants the operators need, for one spacing, dimension count and set of radii."""
 
     dimensions: int
     spacing: float
-    re_density: float  # radius of number density, gradient, divergence and surface detection [m]
+    re_density: float  # radius of the number density (the PPE's density term) and surface detection [m]
     re_laplacian: float  # radius of the Laplacian (viscosity and PPE) [m]
+    re_gradient: float  # radius of the pressure gradient and the velocity divergence [m]
     n0: float  # number density of a full lattice at re_density, eq. (6)
     n0_laplacian: float  # the same at re_laplacian
+    n0_gradient: float  # the same at re_gradient
     lam: float  # lambda of eq. (8) at re_laplacian [m^2]
     f0: float  # |F| of eq. (12) for a particle on a flat free surface of the lattice [1/1]
     lattice_neighbours: int  # sites within the neighbour-list radius (for sizing the list)
@@ -53,10 +55,14 @@ class LatticeConstants:
     @classmethod
     def compute(
         cls, dimensions: int, spacing: float, re_density: float, re_laplacian: float, list_radius: float,
-        weight_kind: str = "non_singular",
+        weight_kind: str = "non_singular", re_gradient: float | None = None,
     ) -> "LatticeConstants":
+        """re_gradient: the gradient's and divergence's radius; None, the density's."""
         off_n = lattice_offsets(spacing, re_density, dimensions)
         n0 = float(weight(np.linalg.norm(off_n, axis=1), re_density, weight_kind).sum())
+        re_gradient = re_density if re_gradient is None else re_gradient
+        off_g = lattice_offsets(spacing, re_gradient, dimensions)
+        n0_g = float(weight(np.linalg.norm(off_g, axis=1), re_gradient, weight_kind).sum())
         off_l = lattice_offsets(spacing, re_laplacian, dimensions)
         d_l = np.linalg.norm(off_l, axis=1)
         w_l = weight(d_l, re_laplacian, weight_kind)
@@ -68,12 +74,17 @@ class LatticeConstants:
         f = (-half / d_h[:, None] * weight(d_h, re_density, weight_kind)[:, None]).sum(axis=0)
         f0 = dimensions / n0 * float(np.linalg.norm(f))
         count = len(lattice_offsets(spacing, list_radius, dimensions))
-        return cls(dimensions, spacing, re_density, re_laplacian, n0, n0_l, lam, f0, count)
+        return cls(dimensions, spacing, re_density, re_laplacian, re_gradient, n0, n0_l, n0_g, lam, f0, count)
 
     @property
     def gradient_coefficient(self) -> float:
-        """D/n0 of eqs. (5), (12) and the divergence."""
+        """D/n0 of eq. (12) (the surface's asymmetry vector), at the density radius."""
         return self.dimensions / self.n0
+
+    @property
+    def pressure_gradient_coefficient(self) -> float:
+        """D/n0 of eq. (5) and the divergence, with n0 at the gradient's radius."""
+        return self.dimensions / self.n0_gradient
 
     @property
     def laplacian_coefficient(self) -> float:

@@ -78,10 +78,13 @@ SECTIONS: dict[str, tuple[str, list[Key]]] = {
            "pressure this many spacings below the surface.", "l0", low=0.0, low_open=True),
         _k("gradient_correction", "bool", False, "Replace D/n0 in the gradient by the inverse of the first-order "
            "correction matrix sum r r^T W / r^2 (exact for linear pressure fields near walls and the surface).", ""),
-        _k("re_density", "float", 3.1, "Radius of the number density, gradient, divergence and surface "
-           "detection. The default is one radius for every operator: the usual pair (2.1 here, 4.0 for the "
-           "Laplacian) blew up with the symmetric gradient in water 90 and 225 spacings deep (docs/numerics.md).",
-           "l0", low=1.0, high=5.0, low_open=True),
+        _k("re_density", "float", 3.1, "Radius of the number density (the PPE's density term, the gauges) and "
+           "the surface detection. The default is one radius for every operator: the usual pair (2.1 here and for "
+           "the gradient, 4.0 for the Laplacian) blew up with the symmetric gradient in water 90 and 225 spacings "
+           "deep (docs/numerics.md).", "l0", low=1.0, high=5.0, low_open=True),
+        _k("re_gradient", "float", 3.1, "Radius of the pressure gradient (5) (the fluid's and the bodies' "
+           "pressure force) and of the velocity divergence (the mixed source (10)).", "l0", low=1.0, high=5.0,
+           low_open=True),
         _k("re_laplacian", "float", 3.1, "Radius of the Laplacian (viscosity and pressure Poisson equation).",
            "l0", low=1.0, high=6.0, low_open=True),
         _k("neighbour_skin", "float", 0.5, "Extra radius of the neighbour list, built once per step at the "

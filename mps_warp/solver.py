@@ -66,11 +66,12 @@ DEEP_WATER_SPACINGS = 60
 def deep_water_warnings(case, height: float) -> list[str]:
     """Advice printed at the start of a run for a scheme known to fail at the case's depth."""
     mps, rows = case.mps, height / case.spacing
-    if mps.gradient == "symmetric" and mps.re_density < mps.re_laplacian and rows > DEEP_WATER_SPACINGS:
-        return [f"the water is {rows:.0f} spacings deep and mps.gradient = 'symmetric' has a density radius under "
-                f"the Laplacian's (re_density {mps.re_density:g}, re_laplacian {mps.re_laplacian:g} l0): 2.1 / 4.0 "
-                f"blew up at 90 and 225 spacings (docs/numerics.md); one radius (mps.re_density = mps.re_laplacian "
-                f"= 3.1) ran the paper's 225-spacing tank to 10 s"]
+    smaller = min(mps.re_density, mps.re_gradient)
+    if mps.gradient == "symmetric" and smaller < mps.re_laplacian and rows > DEEP_WATER_SPACINGS:
+        return [f"the water is {rows:.0f} spacings deep and mps.gradient = 'symmetric' has a density or gradient "
+                f"radius under the Laplacian's (re_density {mps.re_density:g}, re_gradient {mps.re_gradient:g}, "
+                f"re_laplacian {mps.re_laplacian:g} l0): 2.1 / 2.1 / 4.0 blew up at 90 and 225 spacings "
+                f"(docs/numerics.md); one radius (3.1 l0 for all three) ran the paper's 225-spacing tank to 10 s"]
     return []
 
 
@@ -116,9 +117,10 @@ class Solver:
         l0 = case.spacing
         mps = case.mps
         self.weight_kind = WEIGHT_KINDS[mps.weight]
-        self.list_radius = (max(mps.re_density, mps.re_laplacian) + mps.neighbour_skin) * l0
+        self.list_radius = (max(mps.re_density, mps.re_laplacian, mps.re_gradient) + mps.neighbour_skin) * l0
         self.lattice = LatticeConstants.compute(case.physics.dimensions, l0, mps.re_density * l0,
-                                                mps.re_laplacian * l0, self.list_radius, mps.weight)
+                                                mps.re_laplacian * l0, self.list_radius, mps.weight,
+                                                mps.re_gradient * l0)
         count = self.particles.count
         self.state = ParticleState.from_particles(self.particles, self.device)
         self.nlist = NeighbourList(count, self.list_radius, int(self.lattice.lattice_neighbours * 1.3) + 8,
@@ -232,8 +234,8 @@ class Solver:
         for b in self.bodies:
             cog = wp.vec3(float(b.q[0]), float(b.q[1]), 0.0)
             wp.launch(bk.fluid_force_on_body, dim=b.count, device=self.device,
-                      inputs=[b.index, s.x, s.v, s.p, s.kind, nl.neighbours, nl.count, L.re_density,
-                              self.weight_kind, volume * L.gradient_coefficient, int(self.pressure.dummy_pressure),
+                      inputs=[b.index, s.x, s.v, s.p, s.kind, nl.neighbours, nl.count, L.re_gradient,
+                              self.weight_kind, volume * L.pressure_gradient_coefficient, int(self.pressure.dummy_pressure),
                               L.re_laplacian, viscous, cog, b.particle_force, b.particle_torque])
 
     def _kick_bodies(self, dt) -> None:
@@ -291,8 +293,8 @@ class Solver:
 
     def divergence(self, dt):
         s, nl, L = self.state, self.nlist, self.lattice
-        self._launch(ok.velocity_divergence, [s.x, s.v, nl.neighbours, nl.count, L.re_density, self.weight_kind,
-                                              L.gradient_coefficient, self.div])
+        self._launch(ok.velocity_divergence, [s.x, s.v, nl.neighbours, nl.count, L.re_gradient, self.weight_kind,
+                                              L.pressure_gradient_coefficient, self.div])
 
     def pressure_assembly(self, dt):
         self.pressure.assemble(self.state, self.nlist, self.div, dt)
@@ -302,8 +304,8 @@ class Solver:
 
     def corrector(self, dt):
         s, nl, L = self.state, self.nlist, self.lattice
-        self._launch(ok.pressure_gradient, [s.x, s.p, s.kind, nl.neighbours, nl.count, L.re_density,
-                                            self.weight_kind, L.gradient_coefficient,
+        self._launch(ok.pressure_gradient, [s.x, s.p, s.kind, nl.neighbours, nl.count, L.re_gradient,
+                                            self.weight_kind, L.pressure_gradient_coefficient,
                                             GRADIENTS[self.case.mps.gradient], int(self.pressure.dummy_pressure),
                                             int(self.case.mps.gradient_correction), self.repulsion_cap, self.grad])
         self._launch(ik.correct, [s.kind, self.grad, self.case.physics.density, dt, s.x, s.v])

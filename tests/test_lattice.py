@@ -39,6 +39,14 @@ def test_lambda_is_weighted_mean_square_distance():
     assert c.laplacian_coefficient * (w * off[:, 0] ** 2).sum() == pytest.approx(2.0, rel=1e-12)
 
 
+def test_gradient_radius_has_its_own_n0():
+    one = LatticeConstants.compute(2, 1.0, 2.1, 4.0, 5.5)
+    assert one.re_gradient == 2.1 and one.n0_gradient == one.n0  # by default the density's radius
+    c = LatticeConstants.compute(2, 1.0, 2.1, 4.0, 5.5, re_gradient=5.0)
+    assert c.n0 == one.n0 and c.n0_gradient == pytest.approx(LatticeConstants.compute(2, 1.0, 5.0, 4.0, 5.5).n0)
+    assert c.pressure_gradient_coefficient == pytest.approx(2 / c.n0_gradient) and c.n0_gradient > 2 * c.n0
+
+
 def test_f0_of_a_flat_surface():
     c = LatticeConstants.compute(2, 1.0, 2.1, 4.0, 4.5)
     # Half lattice below and beside the particle: F points up, |F| = D/n0 sum (-dy/r) W over dy < 0 sites.

@@ -14,9 +14,10 @@ L0 = 0.01
 NX = NY = 16
 
 
-def setup(device, re_n=2.1, re_l=4.0):
+def setup(device, re_n=2.1, re_l=4.0, re_g=3.0):
+    """Three different radii, so that an operator given another's radius or n0 is not exact."""
     x = lattice_block(NX, NY, L0)
-    lat = LatticeConstants.compute(2, L0, re_n * L0, re_l * L0, (re_l + 0.5) * L0)
+    lat = LatticeConstants.compute(2, L0, re_n * L0, re_l * L0, (re_l + 0.5) * L0, re_gradient=re_g * L0)
     nl = NeighbourList(len(x), (re_l + 0.5) * L0, 120, x.min(0) - L0, x.max(0) + L0, device)
     xa = wp.array(x.astype(np.float32), dtype=wp.vec3, device=device)
     nl.build(xa)
@@ -68,8 +69,9 @@ def test_gradient_of_linear_field_is_exact(device, form):
     grad = wp.zeros(len(x), dtype=wp.vec3, device=device)
     code = {"symmetric": ok.GRADIENT_SYMMETRIC, "minimum": ok.GRADIENT_MINIMUM,
             "symmetric_relative": ok.GRADIENT_SYMMETRIC_RELATIVE, "capped": ok.GRADIENT_CAPPED}[form]
-    wp.launch(ok.pressure_gradient, len(x), inputs=[xa, p, kind, nl.neighbours, nl.count, lat.re_density, 0,
-                                                    lat.gradient_coefficient, code, 1, 0, 100.0, grad], device=device)
+    wp.launch(ok.pressure_gradient, len(x), inputs=[xa, p, kind, nl.neighbours, nl.count, lat.re_gradient, 0,
+                                                    lat.pressure_gradient_coefficient, code, 1, 0, 100.0, grad],
+              device=device)
     g = grad.numpy()[interior]
     np.testing.assert_allclose(g[:, 0], a, rtol=2e-4)
     np.testing.assert_allclose(g[:, 1], b, rtol=2e-4)
@@ -93,8 +95,8 @@ def test_divergence_of_linear_velocity_is_exact(device):
     v[:, 1] = -0.5 * x[:, 1] + 4.0 * x[:, 0]
     va = wp.array(v.astype(np.float32), dtype=wp.vec3, device=device)
     div = wp.zeros(len(x), dtype=float, device=device)
-    wp.launch(ok.velocity_divergence, len(x), inputs=[xa, va, nl.neighbours, nl.count, lat.re_density, 0,
-                                                      lat.gradient_coefficient, div], device=device)
+    wp.launch(ok.velocity_divergence, len(x), inputs=[xa, va, nl.neighbours, nl.count, lat.re_gradient, 0,
+                                                      lat.pressure_gradient_coefficient, div], device=device)
     np.testing.assert_allclose(div.numpy()[interior], 1.5, rtol=2e-4)
 
 
