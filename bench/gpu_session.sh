@@ -7,6 +7,7 @@
 #   bash bench/gpu_session.sh probe_mg  # the paper-scale wave tank for 30 steps, multigrid only
 #   bash bench/gpu_session.sh probe_re5 # the same with one radius of 5.0 l0
 #   bash bench/gpu_session.sh probe_pair5 # the same with 5.0 l0 for density and gradient, 3.1 l0 for the Laplacian
+#   bash bench/gpu_session.sh probe_g5  # the same with the gradient and divergence at 5.0 l0 (mps.re_gradient), the rest 3.1
 #   bash bench/gpu_session.sh sweep   # the size sweep 25k-800k (still water 0.5 m deep), and 200k uncaptured
 #   bash bench/gpu_session.sh wave    # the paper-scale wave tank to 10 s
 #   bash bench/gpu_session.sh rolling # the paper-scale rolling box to 10 s
@@ -44,6 +45,9 @@ for what in "$@"; do
     probe_pair5) timeout 150 python3 bench/bench_step.py --device cuda --case cases/wave_tank.toml --steps 30 --warmup 5 \
                --set mps.re_density=5.0 --set mps.re_gradient=5.0 --set mps.re_laplacian=3.1 2>&1 | grep '^|' \
                | sed "s/wave_tank/wave_tank (re_density 5.0, re_laplacian 3.1 l0)/" | tee -a "$OUT/bench_cuda.txt" ;;
+    probe_g5) timeout 150 python3 bench/bench_step.py --device cuda --case cases/wave_tank.toml --steps 30 --warmup 5 \
+               --set mps.re_gradient=5.0 2>&1 | grep '^|' | sed "s/wave_tank/wave_tank (re_gradient 5.0 l0)/" \
+               | tee -a "$OUT/bench_cuda.txt" ;;
     probe_tol) timeout 150 python3 bench/bench_step.py --device cuda --case cases/wave_tank.toml --steps 30 --warmup 5 \
                --set ppe.tolerance=1e-4 2>&1 | grep '^|' | sed "s/wave_tank/wave_tank (tolerance 1e-4)/" | tee -a "$OUT/bench_cuda.txt" ;;
     sweep) timeout 300 python3 bench/bench_step.py --device cuda --sizes 25000,50000,100000,200000,400000,800000 \

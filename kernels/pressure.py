@@ -79,6 +79,7 @@ def source(
     n: wp.array(dtype=float),
     div: wp.array(dtype=float),
     source_kind: int,
+    compression_only: int,
     gamma: float,
     rho: float,
     dt: float,
@@ -86,12 +87,15 @@ def source(
     laplacian_coefficient: float,
     b: wp.array(dtype=Any),
 ):
-    """b_i = -S_i / (2D/(n0 lambda)) with S from eq. (9) (density) or eq. (10) (mixed); 0 off the unknowns."""
+    """b_i = -S_i / (2D/(n0 lambda)) with S from eq. (9) (density) or eq. (10) (mixed); 0 off the unknowns.
+    compression_only = 1: the density term counts n > n0 only (ppe.density_term = 'compression')."""
     i = wp.tid()
     if not is_unknown(kind[i], surface[i]):
         b[i] = b.dtype(0.0)
         return
     compression = (n[i] - n0) / n0
+    if compression_only != 0:  # a support cut by the free surface reads n < n0 without the water having expanded
+        compression = wp.max(compression, 0.0)
     s = float(0.0)
     if source_kind == SOURCE_MIXED:
         s = (1.0 - gamma) * rho / dt * div[i] - gamma * rho / (dt * dt) * compression

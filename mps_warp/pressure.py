@@ -44,6 +44,7 @@ class PressureSolver:
         self.lattice = lattice
         self.weight_kind = weight_kind
         self.source_kind = SOURCES[ppe.source]
+        self.compression_only = int(ppe.density_term == "compression")
         self.gamma = ppe.gamma
         self.rho = case.physics.density
         self.warm = ppe.warm_start
@@ -96,8 +97,8 @@ class PressureSolver:
                   inputs=[state.x, state.kind, state.surface, nlist.neighbours, nlist.count, L.re_laplacian,
                           self.weight_kind, L.n0_laplacian, self.air, self.row, self.row_count, self.coef, self.diag])
         wp.launch(pk.source, dim=state.count, device=self.device,
-                  inputs=[state.kind, state.surface, state.n, div, self.source_kind, self.gamma, self.rho, dt,
-                          L.n0, L.laplacian_coefficient, self.b])
+                  inputs=[state.kind, state.surface, state.n, div, self.source_kind, self.compression_only, self.gamma,
+                          self.rho, dt, L.n0, L.laplacian_coefficient, self.b])
         if self._use_multigrid:
             if self.multigrid is None:
                 self.multigrid = self._fallback_multigrid(state)

@@ -114,6 +114,10 @@ SECTIONS: dict[str, tuple[str, list[Key]]] = {
         _k("source", "str", "mixed", "Source term: eq. (10) 'mixed' (the paper's) or eq. (9) 'density'.",
            choices=("mixed", "density")),
         _k("gamma", "float", 0.01, "Weight of the density term in the mixed source (10).", "", low=0.0, high=1.0),
+        _k("density_term", "str", "signed", "The density term (n* - n0) / n0 of (9) and (10): 'signed' (the "
+           "paper's) or 'compression' (only n* > n0 counts: a particle whose support the free surface cuts, not "
+           "flagged as surface, reads n* < n0 and the signed term pulls its neighbours together).",
+           choices=("signed", "compression")),
         _k("tolerance", "float", 1.0e-6, "Relative tolerance on the true residual |b - A p| / |b|.", "",
            low=0.0, high=1.0, low_open=True, high_open=True),
         _k("max_iterations", "int", 2000, "Conjugate-gradient iteration cap; reaching it stops the run.", "",

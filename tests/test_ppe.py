@@ -1,6 +1,7 @@
 """The matrix-free PPE operator equals the matrix of eq. (7) built independently, and is symmetric."""
 
 import numpy as np
+import pytest
 import warp as wp
 
 from mps_warp.case import parse_case
@@ -65,8 +66,9 @@ def test_operator_matches_independent_matrix(device):
     assert np.linalg.eigvalsh(M[np.ix_(unknown, unknown)]).min() > 0  # SPD on the unknowns
 
 
-def test_source_term_is_eq_10(device):
-    s = Solver(parse_case(SMALL + "\n[ppe]\ngamma = 0.3\n"), device)
+@pytest.mark.parametrize("term", ["signed", "compression"])
+def test_source_term_is_eq_10(device, term):
+    s = Solver(parse_case(SMALL + f"\n[ppe]\ngamma = 0.3\ndensity_term = '{term}'\n"), device)
     dt = s.case.time.dt
     for name in ("neighbours", "viscosity", "predictor", "density", "surface", "divergence", "pressure_assembly"):
         getattr(s, name)(dt)
@@ -74,7 +76,12 @@ def test_source_term_is_eq_10(device):
     n, div, b = s.state.n.numpy(), s.div.numpy(), s.pressure.b.numpy()
     unknown = (s.particles.kind != 2) & (s.state.surface.numpy() == 0)
     rho, gamma = 1000.0, 0.3
-    S = (1 - gamma) * rho / dt * div - gamma * rho / dt**2 * (n - L.n0) / L.n0
+    compression = (n - L.n0) / L.n0
+    if term == "compression":
+        # the unknowns under the free surface whose support it cuts read n < n0: the term must drop there
+        assert (compression[unknown] < -1e-3).any()
+        compression = np.maximum(compression, 0.0)
+    S = (1 - gamma) * rho / dt * div - gamma * rho / dt**2 * compression
     np.testing.assert_allclose(b[unknown], (-S / L.laplacian_coefficient)[unknown], rtol=1e-5,
                                atol=1e-6 * np.abs(b).max())
     assert np.all(b[~unknown] == 0)
