@@ -16,6 +16,7 @@ L01="--set particles.spacing=0.01 --set time.dt=0.00064"
 OLD="--set mps.gradient=symmetric_relative --set mps.re_density=2.1 --set mps.re_gradient=2.1 --set mps.re_laplacian=4.0"
 RE5="--set mps.re_density=5.0 --set mps.re_gradient=5.0 --set mps.re_laplacian=5.0"  # one radius of 5.0 l0 (the dispersion candidate, docs/wave_tank.md)
 PAIR5="--set mps.re_density=5.0 --set mps.re_gradient=5.0 --set mps.re_laplacian=3.1"  # 5.0 l0 for density and gradient, the PPE's 3.1 l0 (its cost)
+G5="--set mps.re_gradient=5.0"  # the gradient and divergence at 5.0 l0, density, surface and PPE at 3.1 (2026-12-15, seventh session)
 CAND="$PAIR5 --set collision.distance=0.8 --set walls.dummy_pressure=hydrostatic"  # the candidate default (2026-12-15)
 job_args() {  # JOB -> "case file|extra --set options". The cases as shipped use one radius of 3.1 l0 (2026-12-14).
   case $1 in
@@ -34,6 +35,10 @@ job_args() {  # JOB -> "case file|extra --set options". The cases as shipped use
     disp_0.004_pair5)     echo "bench/dispersion.toml|$PAIR5" ;;
     disp10_0.004_cand)    echo "bench/dispersion.toml|--set time.end=10 $CAND" ;;  # the paper's 10 s, eleven gauges
     disp_0.01_cand)       echo "bench/dispersion.toml|$L01 $CAND" ;;
+    disp10_0.004_g5)      echo "bench/dispersion.toml|--set time.end=10 $G5" ;;
+    disp_0.01_g5)         echo "bench/dispersion.toml|$L01 $G5" ;;
+    rolling_g5)           echo "cases/rolling_box.toml|$G5" ;;
+    decay_g5)             echo "cases/roll_decay.toml|$G5" ;;
     rolling_cand)         echo "cases/rolling_box.toml|$CAND" ;;
     decay_cand)           echo "cases/roll_decay.toml|$CAND" ;;
     disp10_0.004_pair5)   echo "bench/dispersion.toml|--set time.end=10 $PAIR5" ;;  # the paper's 10 s, eleven gauges
