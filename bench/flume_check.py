@@ -23,6 +23,7 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
 
+from mps_warp.analysis import column_packing  # noqa: E402
 from mps_warp.case import load_case  # noqa: E402
 from mps_warp.geometry import FLUID, beach_polygon, inside_polygon  # noqa: E402
 from mps_warp.report import analyse_gauge, steady_window  # noqa: E402
@@ -30,18 +31,6 @@ from mps_warp.solver import Solver  # noqa: E402
 from mps_warp.wavemaker import regular_wave  # noqa: E402
 
 FLAT = (0.3, 2.0)  # m: the flat bottom between the paddle's near field and the beach's toe (2.2 m)
-
-
-def column_volume(x: np.ndarray, l0: float, flat=FLAT) -> tuple[float, float]:
-    """(particles l0^2 / wetted area, mean column top) over the flat bottom's columns of width l0."""
-    edges = np.arange(flat[0], flat[1] + 0.5 * l0, l0)
-    col = np.digitize(x[:, 0], edges) - 1
-    inside = (col >= 0) & (col < len(edges) - 1)
-    count = np.bincount(col[inside], minlength=len(edges) - 1)
-    top = np.full(len(edges) - 1, -np.inf)
-    np.maximum.at(top, col[inside], x[inside, 1])
-    top = top + 0.5 * l0
-    return float(count.sum() * l0 / top.sum()), float(top.mean())
 
 
 def main(argv=None) -> int:
@@ -73,7 +62,7 @@ def main(argv=None) -> int:
     deepest = float(depth[behind].max() / l0) if behind.any() else 0.0
     n_end, surface_end = s.state.n.numpy()[fluid], s.state.surface.numpy()[fluid] == 1
     n_ratio = n_end[~surface_end].mean() / start[0][~start[1]].mean()
-    packing, level = column_volume(xs, l0)
+    packing, level = column_packing(xs, l0, FLAT)
     print(f"| {' '.join(args.overrides) or 'as shipped'} | {r.harmonic_height / wave.height:.3f} | "
           f"{r.spectral_period:.4f} | {r.phase_lag:+.1f} | {deepest:.2f} | {100 * (n_ratio - 1):+.2f} % | "
           f"{100 * (packing - 1):+.2f} % | {1000 * (level - still):+.1f} | {wall:.0f} |")

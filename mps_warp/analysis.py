@@ -1,4 +1,5 @@
-"""Post-processing of particle fields: dam-break surge front, still-water level and pressure profile."""
+"""Post-processing of particle fields: dam-break surge front, still-water level and pressure profile, the water's
+packing by columns."""
 
 from __future__ import annotations
 
@@ -17,6 +18,23 @@ def surge_front(x: np.ndarray, kind: np.ndarray, n: np.ndarray, n0: float, spaci
     (number density >= min_density n0), plus half a spacing (the particle's own extent)."""
     fluid = (kind == FLUID) & (n >= min_density * n0)
     return float(x[fluid, 0].max() + 0.5 * spacing)
+
+
+def column_packing(x: np.ndarray, spacing: float, x_range: tuple[float, float]) -> tuple[float, float]:
+    """A volume measure that does not use the number density: over x_range, in columns of width l0, the fluid
+    particles times l0^2 over the columns' wetted area (each column's top particle + l0 / 2, the lattice's rule).
+
+    x: fluid positions (N x 2 or more). Returns (packing, mean column top [m]). On the initial lattice the
+    packing is 1; over 1, the particles sit closer than l0: the water has lost volume. A column with no particle
+    counts as dry (top 0)."""
+    edges = np.arange(x_range[0], x_range[1] + 0.5 * spacing, spacing)
+    col = np.digitize(x[:, 0], edges) - 1
+    inside = (col >= 0) & (col < len(edges) - 1)
+    count = np.bincount(col[inside], minlength=len(edges) - 1)
+    top = np.full(len(edges) - 1, -0.5 * spacing)
+    np.maximum.at(top, col[inside], x[inside, 1])
+    top = top + 0.5 * spacing
+    return float(count.sum() * spacing / top.sum()), float(top.mean())
 
 
 def martin_moyce(quantity: str = "front") -> np.ndarray:

@@ -3,9 +3,10 @@
 import os
 
 import numpy as np
+import pytest
 
 from conftest import CASES
-from mps_warp.analysis import hydrostatic_check
+from mps_warp.analysis import column_packing, hydrostatic_check
 from mps_warp.case import load_case
 from mps_warp.solver import Solver
 
@@ -33,3 +34,19 @@ def test_hydrostatic_pressure_and_level(device):
     # 0.25-0.35 m/s peaks and 0.07-0.09 m/s RMS on this tank; single surface particles here skate at up to
     # 0.7 m/s while the RMS is 0.025 m/s; see docs/validation.md)
     assert r["max_velocity"] < 1.0 and r["rms_velocity"] < 0.05
+
+
+def test_column_packing_of_a_lattice_and_a_squeezed_one():
+    l0, rows = 0.02, 15
+    xs, ys = np.meshgrid(np.arange(0.0, 1.0, l0) + 0.5 * l0, np.arange(rows) * l0 + 0.5 * l0)
+    x = np.c_[xs.ravel(), ys.ravel()]
+    packing, top = column_packing(x, l0, (0.2, 0.8))
+    assert packing == pytest.approx(1.0, abs=1e-12) and top == pytest.approx(rows * l0)
+    squeezed = np.c_[x[:, 0], 0.5 * l0 + (x[:, 1] - 0.5 * l0) * 0.95]  # rows 0.95 l0 apart
+    packing, top = column_packing(squeezed, l0, (0.2, 0.8))
+    assert packing == pytest.approx(rows / (1 + 0.95 * (rows - 1)), rel=1e-12)
+    assert top == pytest.approx(l0 + 0.95 * (rows - 1) * l0)
+    # a dry stretch adds neither particles nor wetted area: half the columns empty, the packing unchanged
+    half = x[x[:, 0] < 0.5]
+    packing, top = column_packing(half, l0, (0.2, 0.8))
+    assert packing == pytest.approx(1.0, abs=1e-12) and top == pytest.approx(0.5 * rows * l0)

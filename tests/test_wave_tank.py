@@ -18,7 +18,11 @@ So the test asserts:
 - the spectral period within 3 %;
 - 0.60 < H1 / H < 1.05: 0.12 under the lowest of the round-off spread;
 - CPU against CUDA: period within 2 %, H1 within 15 % (about twice the round-off spread of 0.75-0.82), phase lag
-  within 20 deg (about one and a half times the round-off spread of 14 deg)."""
+  within 20 deg (about one and a half times the round-off spread of 14 deg).
+- The water's volume by column packing over the flat bottom (mps_warp.analysis.column_packing, which does not use n)
+  at most 4.5 % over the lattice's: as shipped +3.1 % at l0 = 0.02 m (the top row settles half a spacing; +1.3 % at
+  0.01 m), with re_gradient 5.0 +3.2 %, with the surface detected at re_density 5.0 l0 +6.3 to +7.4 % (CPU,
+  bench/flume_check.py, 2026-12-15); the interior n within 1 % as well."""
 
 import os
 
@@ -28,6 +32,7 @@ import numpy as np
 import pytest
 
 from conftest import CASES
+from mps_warp.analysis import column_packing
 from mps_warp.case import load_case
 from mps_warp.geometry import FLUID, beach_polygon, inside_polygon
 from mps_warp.report import analyse_gauge, steady_window
@@ -35,6 +40,8 @@ from mps_warp.solver import Solver
 from mps_warp.wavemaker import regular_wave
 
 PERIOD_TOLERANCE = 0.03
+PACKING_BOUND = 0.045  # the flat bottom's column packing over the lattice's (see above)
+FLAT_BOTTOM = (0.3, 2.0)  # m: between the paddle's near field and the beach's toe
 HEIGHT_RANGE = (0.60, 1.05)
 WAVES = {}
 
@@ -73,6 +80,9 @@ def test_short_flume_wave_period_height_and_volume(device):
     n_end, surface_end = s.state.n.numpy()[fluid], s.state.surface.numpy()[fluid] == 1
     (n0, surface0) = n_start
     assert n_end[~surface_end].mean() / n0[~surface0].mean() == pytest.approx(1.0, abs=0.01)
+    packing, _ = column_packing(xs, case.spacing, FLAT_BOTTOM)
+    print(f"short flume on {device}: column packing {100 * (packing - 1):+.2f} % over the lattice's")
+    assert 1.0 - PACKING_BOUND < packing < 1.0 + PACKING_BOUND
     WAVES[device] = r
     if device != "cpu" and "cpu" not in WAVES:
         warnings.warn("the CPU run of this test was not selected: CPU-vs-{} comparison NOT made".format(device))
