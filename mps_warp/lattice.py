@@ -77,7 +77,7 @@ class LatticeConstants:
         return cls(dimensions, spacing, re_density, re_laplacian, re_gradient, n0, n0_l, n0_g, lam, f0, count)
 
     @property
-    def gradient_coefficient(self) -> float:
+    def surface_coefficient(self) -> float:
         """D/n0 of eq. (12) (the surface's asymmetry vector), at the density radius."""
         return self.dimensions / self.n0
 

@@ -56,10 +56,10 @@ GRADIENTS = {"symmetric": ok.GRADIENT_SYMMETRIC, "minimum": ok.GRADIENT_MINIMUM,
 SURFACE_METHODS = {"density": sk.SURFACE_BY_DENSITY, "asymmetry": sk.SURFACE_BY_ASYMMETRY}
 
 
-# The paper's symmetric gradient with a density radius under the Laplacian's (the usual pair: 2.1 l0 for the density
-# and gradient, 4.0 l0 for the Laplacian) blew up in 90 and 225 spacings of water (t = 0.074 s and 0.024 s, H100) and
-# ran at 45: cases deeper than this get a warning at the start. One radius, and 5.0 / 3.1, are stable there
-# (docs/numerics.md).
+# The paper's symmetric gradient with a density or gradient radius under the Laplacian's (the usual pair: 2.1 l0 for
+# the density and gradient, 4.0 l0 for the Laplacian) blew up in 90 and 225 spacings of water (t = 0.074 s and
+# 0.024 s, H100) and ran at 45: cases deeper than this get a warning at the start. One radius, 5.0 / 5.0 / 3.1 and
+# 3.1 / 5.0 / 3.1 (density / gradient / Laplacian) are stable there (docs/numerics.md).
 DEEP_WATER_SPACINGS = 60
 
 
@@ -235,8 +235,8 @@ class Solver:
             cog = wp.vec3(float(b.q[0]), float(b.q[1]), 0.0)
             wp.launch(bk.fluid_force_on_body, dim=b.count, device=self.device,
                       inputs=[b.index, s.x, s.v, s.p, s.kind, nl.neighbours, nl.count, L.re_gradient,
-                              self.weight_kind, volume * L.pressure_gradient_coefficient, int(self.pressure.dummy_pressure),
-                              L.re_laplacian, viscous, cog, b.particle_force, b.particle_torque])
+                              self.weight_kind, volume * L.pressure_gradient_coefficient,
+                              int(self.pressure.dummy_pressure), L.re_laplacian, viscous, cog, b.particle_force, b.particle_torque])
 
     def _kick_bodies(self, dt) -> None:
         """At the end of a step: sum each body's particle forces (float64, on the host, deterministic) and kick
@@ -288,7 +288,7 @@ class Solver:
         else:
             low, high = c.lower, c.upper
         self._launch(sk.free_surface, [s.x, s.kind, s.n, nl.neighbours, nl.count, L.re_density, self.weight_kind,
-                                       SURFACE_METHODS[c.method], L.n0, low, high, L.gradient_coefficient,
+                                       SURFACE_METHODS[c.method], L.n0, low, high, L.surface_coefficient,
                                        c.alpha * L.f0, s.surface])
 
     def divergence(self, dt):

@@ -24,7 +24,7 @@ def flags(device, method, x, low=0.8, high=0.97, alpha=0.9):
     surface = wp.zeros(len(x), dtype=wp.int32, device=device)
     code = {"density": sk.SURFACE_BY_DENSITY, "asymmetry": sk.SURFACE_BY_ASYMMETRY}[method]
     wp.launch(sk.free_surface, len(x), inputs=[xa, kind, n, nl.neighbours, nl.count, lat.re_density, 0, code,
-                                               lat.n0, low, high, lat.gradient_coefficient, alpha * lat.f0, surface],
+                                               lat.n0, low, high, lat.surface_coefficient, alpha * lat.f0, surface],
               device=device)
     return surface.numpy()
 

@@ -11,7 +11,8 @@ first harmonic at the paddle's frequency (H1 = 2 |A|) and the spectral period (t
   0.717-0.784, spectral T 0.784-0.792 s and first-harmonic phase lags of -34.7 to -48.5 deg.
 - CUDA against the CPU in one pytest session on an H100 (2026-12-14): H1 22.48 against 23.16 mm (-2.9 %), spectral
   T 0.7805 against 0.7960 s (-1.9 %, 0.5 % under the lowest CPU run's: the 2 % bound below has little margin; the
-  spectral period moves in steps of 0.4 % and a 3-wave window resolves it poorly, hence the phase check), phase lag -41.4 against -36.1 deg.
+  spectral period moves in steps of 0.4 % and a 3-wave window resolves it poorly, hence the phase check), phase lag
+  -41.4 against -36.1 deg.
 - With the former radii (2.1 / 4.0 l0) the height was chaotic: two builds differing only in round-off gave
   H1 -36.0 % and -56.9 %; hence the former band of 0.30-1.10.
 So the test asserts:
