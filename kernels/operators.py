@@ -65,6 +65,9 @@ GRADIENT_MINIMUM = wp.constant(1)  # Koshizuka & Oka (1996): (P_j - min P), firs
 GRADIENT_SYMMETRIC_RELATIVE = wp.constant(2)  # (P_j + P_i - 2 min P): eq. (5) relative to the local minimum
 GRADIENT_CAPPED = wp.constant(3)  # (P_j - P_i + 2 min(P_i, cap)): eq. (5) where P_i <= cap, its repulsion capped below
 
+CORRECTION_NONE = wp.constant(0)
+CORRECTION_SURFACE = wp.constant(1)  # the first-order correction at free-surface particles only
+CORRECTION_ALL = wp.constant(2)
 
 @wp.kernel
 def pressure_gradient(
@@ -79,6 +82,7 @@ def pressure_gradient(
     form: int,
     dummies_have_pressure: int,
     corrected: int,
+    surface: wp.array(dtype=wp.int32),
     cap: float,
     grad: wp.array(dtype=wp.vec3),
 ):
@@ -87,8 +91,9 @@ def pressure_gradient(
     Symmetric-relative form: P_ref = P_i - 2 min(...), eq. (5) applied to P - min P, zero for a constant field.
     Capped form: P_ref = -P_i + 2 min(P_i, cap): eq. (5) itself where P_i <= cap (near the free surface), below it
     the difference form plus a repulsion 2 cap sum r_ij W / |r_ij|^2 that no longer grows with the depth.
-    corrected = 1: D/n0 is replaced by the inverse of C = sum r_ij r_ij^T / |r_ij|^2 W (first-order correction,
-    exact for linear fields in any neighbourhood that spans the plane; D/n0 kept where C is near singular).
+    corrected = CORRECTION_ALL: D/n0 is replaced by the inverse of C = sum r_ij r_ij^T / |r_ij|^2 W (first-order
+    correction, exact for linear fields in any neighbourhood that spans the plane; D/n0 kept where C is near
+    singular); CORRECTION_SURFACE: the same only where surface[i] = 1 (P_i = 0 imposed).
     Dummy particles enter with their copied pressure when dummies_have_pressure is 1, else they are skipped."""
     i = wp.tid()
     if kind[i] != FLUID:
@@ -120,7 +125,7 @@ def pressure_gradient(
             s += (p[j] + p_ref) / (d * d) * w * r
             c += wp.outer(r, r) * (w / (d * d))
     grad[i] = coefficient * s
-    if corrected == 1:
+    if corrected == CORRECTION_ALL or (corrected == CORRECTION_SURFACE and surface[i] == 1):
         if c[2, 2] == 0.0:
             c[2, 2] = 1.0  # 2D: the plane's normal
         trace = c[0, 0] + c[1, 1] + c[2, 2]

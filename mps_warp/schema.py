@@ -76,8 +76,11 @@ SECTIONS: dict[str, tuple[str, list[Key]]] = {
            choices=("symmetric", "minimum", "symmetric_relative", "capped")),
         _k("repulsion_cap", "float", 2.5, "'capped' gradient: P_cap = rho |g| repulsion_cap l0, the hydrostatic "
            "pressure this many spacings below the surface.", "l0", low=0.0, low_open=True),
-        _k("gradient_correction", "bool", False, "Replace D/n0 in the gradient by the inverse of the first-order "
-           "correction matrix sum r r^T W / r^2 (exact for linear pressure fields near walls and the surface).", ""),
+        _k("gradient_correction", "str", "none", "Replace D/n0 in the gradient by the inverse of the first-order "
+           "correction matrix sum r r^T W / r^2 (exact for linear pressure fields in a one-sided neighbourhood): "
+           "'none' (the paper's), 'surface' (only at the free-surface particles, where P = 0 and half the "
+           "support is missing) or 'all' (every fluid particle; noisy surface, docs/wave_tank.md).",
+           choices=("none", "surface", "all")),
         _k("re_density", "float", 3.1, "Radius of the number density (the PPE's density term, the gauges) and "
            "the surface detection. The default is one radius for every operator: the usual pair (2.1 here and for "
            "the gradient, 4.0 for the Laplacian) blew up with the symmetric gradient in water 90 and 225 spacings "

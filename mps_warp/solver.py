@@ -53,6 +53,7 @@ GAUGE_MIN_DENSITY = 0.5
 WEIGHT_KINDS = {"non_singular": 0, "original": 1}
 GRADIENTS = {"symmetric": ok.GRADIENT_SYMMETRIC, "minimum": ok.GRADIENT_MINIMUM,
              "symmetric_relative": ok.GRADIENT_SYMMETRIC_RELATIVE, "capped": ok.GRADIENT_CAPPED}
+CORRECTIONS = {"none": ok.CORRECTION_NONE, "surface": ok.CORRECTION_SURFACE, "all": ok.CORRECTION_ALL}
 SURFACE_METHODS = {"density": sk.SURFACE_BY_DENSITY, "asymmetry": sk.SURFACE_BY_ASYMMETRY}
 
 
@@ -307,7 +308,8 @@ class Solver:
         self._launch(ok.pressure_gradient, [s.x, s.p, s.kind, nl.neighbours, nl.count, L.re_gradient,
                                             self.weight_kind, L.pressure_gradient_coefficient,
                                             GRADIENTS[self.case.mps.gradient], int(self.pressure.dummy_pressure),
-                                            int(self.case.mps.gradient_correction), self.repulsion_cap, self.grad])
+                                            CORRECTIONS[self.case.mps.gradient_correction], s.surface, self.repulsion_cap,
+                                            self.grad])
         self._launch(ik.correct, [s.kind, self.grad, self.case.physics.density, dt, s.x, s.v])
 
     def collision(self, dt):

@@ -67,16 +67,43 @@ def test_gradient_of_linear_field_is_exact(device, form):
     a, b, c = 3.0e3, -7.0e3, 5.0e2
     p = wp.array((a * x[:, 0] + b * x[:, 1] + c).astype(np.float32), dtype=float, device=device)
     grad = wp.zeros(len(x), dtype=wp.vec3, device=device)
+    flags = wp.zeros(len(x), dtype=wp.int32, device=device)
     code = {"symmetric": ok.GRADIENT_SYMMETRIC, "minimum": ok.GRADIENT_MINIMUM,
             "symmetric_relative": ok.GRADIENT_SYMMETRIC_RELATIVE, "capped": ok.GRADIENT_CAPPED}[form]
     wp.launch(ok.pressure_gradient, len(x), inputs=[xa, p, kind, nl.neighbours, nl.count, lat.re_gradient, 0,
-                                                    lat.pressure_gradient_coefficient, code, 1, 0, 100.0, grad],
+                                                    lat.pressure_gradient_coefficient, code, 1, 0, flags, 100.0, grad],
               device=device)
     g = grad.numpy()[interior]
     np.testing.assert_allclose(g[:, 0], a, rtol=2e-4)
     np.testing.assert_allclose(g[:, 1], b, rtol=2e-4)
     assert np.abs(g[:, 2]).max() == 0.0
 
+
+
+@pytest.mark.parametrize("correction", ["none", "surface", "all"])
+def test_gradient_at_the_free_surface(device, correction):
+    """A hydrostatic field that is zero on the top row, P = -b (y - y_top): at the top row (flagged surface, half its
+    support missing) the paper's gradient gives about half of it; the first-order correction gives it exactly,
+    'surface' there only, so that the interior keeps the symmetric form's value."""
+    x, xa, lat, nl, kind, interior = setup(device)
+    top = np.isclose(x[:, 1], x[:, 1].max())
+    middle = (x[:, 0] > 4 * L0) & (x[:, 0] < (NX - 4) * L0)  # away from the side edges
+    b = 9.81e3
+    p = wp.array((-b * (x[:, 1] - x[:, 1].max())).astype(np.float32), dtype=float, device=device)
+    flags = wp.array(top.astype(np.int32), dtype=wp.int32, device=device)
+    grad = wp.zeros(len(x), dtype=wp.vec3, device=device)
+    code = {"none": ok.CORRECTION_NONE, "surface": ok.CORRECTION_SURFACE, "all": ok.CORRECTION_ALL}[correction]
+    wp.launch(ok.pressure_gradient, len(x), inputs=[xa, p, kind, nl.neighbours, nl.count, lat.re_gradient, 0,
+                                                    lat.pressure_gradient_coefficient, ok.GRADIENT_SYMMETRIC, 1,
+                                                    code, flags, 100.0, grad], device=device)
+    g = grad.numpy()
+    surface_y = g[top & middle, 1] / -b
+    if correction == "none":
+        assert np.all((surface_y > 0.4) & (surface_y < 0.7))
+    else:
+        np.testing.assert_allclose(surface_y, 1.0, rtol=1e-4)
+        np.testing.assert_allclose(g[top & middle, 0], 0.0, atol=1e-4 * b)
+    np.testing.assert_allclose(g[interior, 1], -b, rtol=2e-4)  # exact inside with or without the correction
 
 def test_laplacian_of_quadratic_is_exact(device):
     x, xa, lat, nl, kind, interior = setup(device)
