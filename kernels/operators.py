@@ -64,6 +64,7 @@ GRADIENT_SYMMETRIC = wp.constant(0)  # eq. (5): (P_j + P_i), conserves momentum
 GRADIENT_MINIMUM = wp.constant(1)  # Koshizuka & Oka (1996): (P_j - min P), first-order consistent
 GRADIENT_SYMMETRIC_RELATIVE = wp.constant(2)  # (P_j + P_i - 2 min P): eq. (5) relative to the local minimum
 GRADIENT_CAPPED = wp.constant(3)  # (P_j - P_i + 2 min(P_i, cap)): eq. (5) where P_i <= cap, its repulsion capped below
+GRADIENT_DIFFERENCE = wp.constant(4)  # (P_j - P_i): no pairwise repulsion (needs particle shifting)
 
 CORRECTION_NONE = wp.constant(0)
 CORRECTION_SURFACE = wp.constant(1)  # the first-order correction at free-surface particles only
@@ -91,6 +92,8 @@ def pressure_gradient(
     Symmetric-relative form: P_ref = P_i - 2 min(...), eq. (5) applied to P - min P, zero for a constant field.
     Capped form: P_ref = -P_i + 2 min(P_i, cap): eq. (5) itself where P_i <= cap (near the free surface), below it
     the difference form plus a repulsion 2 cap sum r_ij W / |r_ij|^2 that no longer grows with the depth.
+    Difference form: P_ref = -P_i, no repulsion (zero for a uniform pressure in any arrangement); wall and dummy
+    particles at P <= 0 (dry walls above the water) are left out, as their P_j - P_i would pull the fluid in.
     corrected = CORRECTION_ALL: D/n0 is replaced by the inverse of C = sum r_ij r_ij^T / |r_ij|^2 W (first-order
     correction, exact for linear fields in any neighbourhood that spans the plane; D/n0 kept where C is near
     singular); CORRECTION_SURFACE: the same only where surface[i] = 1 (P_i = 0 imposed).
@@ -103,6 +106,8 @@ def pressure_gradient(
     p_ref = p[i]
     if form == GRADIENT_CAPPED:
         p_ref = -p[i] + 2.0 * wp.min(p[i], cap)
+    elif form == GRADIENT_DIFFERENCE:
+        p_ref = -p[i]
     elif form != GRADIENT_SYMMETRIC:
         p_min = p[i]
         for m in range(count[i]):
@@ -122,6 +127,8 @@ def pressure_gradient(
         d = wp.length(r)
         w = weight(d, re, weight_kind)
         if w > 0.0:
+            if form == GRADIENT_DIFFERENCE and kind[j] != FLUID and p[j] <= 0.0:
+                continue  # a dry wall (P = 0 above the water) would pull the fluid in
             s += (p[j] + p_ref) / (d * d) * w * r
             c += wp.outer(r, r) * (w / (d * d))
     grad[i] = coefficient * s

@@ -72,8 +72,10 @@ SECTIONS: dict[str, tuple[str, list[Key]]] = {
            "'symmetric_relative' (P_j + P_i - 2 min P), eq. (5) applied to P - min P, zero for a uniform pressure "
            "(stable in deep water, docs/numerics.md); 'capped' (P_j - P_i + 2 min(P_i, P_cap)): eq. (5) where "
            "P_i <= P_cap, below that the pairwise repulsion stays that of P_cap (stable in deep water, "
-           "docs/numerics.md).",
-           choices=("symmetric", "minimum", "symmetric_relative", "capped")),
+           "docs/numerics.md); 'difference': (P_j - P_i), no repulsion and so no shear stiffness "
+           "(bench/shear_stiffness.py), dry walls (P = 0) left out; needs shifting.enabled to keep the particles "
+           "apart.",
+           choices=("symmetric", "minimum", "symmetric_relative", "capped", "difference")),
         _k("repulsion_cap", "float", 2.5, "'capped' gradient: P_cap = rho |g| repulsion_cap l0, the hydrostatic "
            "pressure this many spacings below the surface.", "l0", low=0.0, low_open=True),
         _k("gradient_correction", "str", "none", "Replace D/n0 in the gradient by the inverse of the first-order "
@@ -154,6 +156,19 @@ SECTIONS: dict[str, tuple[str, list[Key]]] = {
         _k("distance", "float", 0.5, "Pairs closer than this and approaching collide.", "l0", low=0.0, high=1.0,
            low_open=True),
         _k("restitution", "float", 0.2, "Coefficient of restitution of the normal relative velocity.", "",
+           low=0.0, high=1.0),
+    ]),
+    "shifting": ("Particle shifting (Lind et al. 2012) after the corrector: each fluid particle moves by "
+                 "-A l0 |v| dt grad C away from where its neighbours crowd, tangentially only at the free surface; "
+                 "kernels/shifting.py.", [
+        _k("enabled", "bool", False, "Apply the shifting step (with mps.gradient = 'difference' it replaces the "
+           "repulsion of eq. (5), docs/wave_tank.md).", ""),
+        _k("coefficient", "float", 2.0, "A of the shift -A l0 |v| dt grad C (Lind et al.: 2 in units of their "
+           "smoothing length).", "", low=0.0, high=100.0, low_open=True),
+        _k("max_displacement", "float", 0.05, "Largest shift in one step.", "l0", low=0.0, high=0.25,
+           low_open=True),
+        _k("near_surface", "float", 0.97, "Below this number density (times n0) a particle's support is cut by the "
+           "free surface and only the tangential part of its shift is applied (as at a surface particle).", "n0",
            low=0.0, high=1.0),
     ]),
     "walls": ("Wall model: layers of wall particles in the PPE, dummy layers behind them.", [

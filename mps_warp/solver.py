@@ -35,6 +35,7 @@ from .kernels import gauges as gk
 from .kernels import integration as ik
 from .kernels import neighbours as nk
 from .kernels import operators as ok
+from .kernels import shifting as shk
 from .kernels import surface as sk
 from .kernels import walls as wk
 from .lattice import LatticeConstants
@@ -52,7 +53,8 @@ GAUGE_HALF_WIDTH = 1.0
 GAUGE_MIN_DENSITY = 0.5
 WEIGHT_KINDS = {"non_singular": 0, "original": 1}
 GRADIENTS = {"symmetric": ok.GRADIENT_SYMMETRIC, "minimum": ok.GRADIENT_MINIMUM,
-             "symmetric_relative": ok.GRADIENT_SYMMETRIC_RELATIVE, "capped": ok.GRADIENT_CAPPED}
+             "symmetric_relative": ok.GRADIENT_SYMMETRIC_RELATIVE, "capped": ok.GRADIENT_CAPPED,
+             "difference": ok.GRADIENT_DIFFERENCE}
 CORRECTIONS = {"none": ok.CORRECTION_NONE, "surface": ok.CORRECTION_SURFACE, "all": ok.CORRECTION_ALL}
 SURFACE_METHODS = {"density": sk.SURFACE_BY_DENSITY, "asymmetry": sk.SURFACE_BY_ASYMMETRY}
 
@@ -144,6 +146,7 @@ class Solver:
         self.grad = zeros3()
         self.div = wp.zeros(count, dtype=float, device=self.device)
         self.dv = zeros3() if case.collision.enabled else None
+        self.shift = zeros3() if case.shifting.enabled else None
         self.speed2 = wp.zeros(1, dtype=float, device=self.device)
         self.counts = wp.zeros(2, dtype=wp.int32, device=self.device)  # [bad particles, surface particles]
         if self.motion is not None:
@@ -192,6 +195,8 @@ class Solver:
         if self.bodies:
             stages.append(("body_forces", self.body_forces))
         stages.append(("corrector", self.corrector))
+        if case.shifting.enabled:
+            stages.append(("shifting", self.shifting))
         stages.append(("health", self.health))
         if case.gauge:
             stages.append(("gauges", self.gauges))
@@ -311,6 +316,15 @@ class Solver:
                                             CORRECTIONS[self.case.mps.gradient_correction], s.surface, self.repulsion_cap,
                                             self.grad])
         self._launch(ik.correct, [s.kind, self.grad, self.case.physics.density, dt, s.x, s.v])
+
+    def shifting(self, dt):
+        s, nl, L, c = self.state, self.nlist, self.lattice, self.case.shifting
+        l0 = self.case.spacing
+        self._launch(shk.shifting_displacement, [s.x, s.v, s.kind, s.surface, s.n, nl.neighbours, nl.count,
+                                                 L.re_density, self.weight_kind, L.surface_coefficient,
+                                                 c.coefficient * l0, dt, c.near_surface * L.n0,
+                                                 c.max_displacement * l0, self.shift])
+        self._launch(shk.apply_shift, [s.kind, self.shift, s.x])
 
     def collision(self, dt):
         s, nl, c = self.state, self.nlist, self.case.collision

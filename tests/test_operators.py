@@ -61,7 +61,7 @@ def test_number_density_is_n0_inside(device, weight_kind):
     assert n[corner] < 0.5 * lat.n0
 
 
-@pytest.mark.parametrize("form", ["symmetric", "minimum", "symmetric_relative", "capped"])
+@pytest.mark.parametrize("form", ["symmetric", "minimum", "symmetric_relative", "capped", "difference"])
 def test_gradient_of_linear_field_is_exact(device, form):
     x, xa, lat, nl, kind, interior = setup(device)
     a, b, c = 3.0e3, -7.0e3, 5.0e2
@@ -69,7 +69,8 @@ def test_gradient_of_linear_field_is_exact(device, form):
     grad = wp.zeros(len(x), dtype=wp.vec3, device=device)
     flags = wp.zeros(len(x), dtype=wp.int32, device=device)
     code = {"symmetric": ok.GRADIENT_SYMMETRIC, "minimum": ok.GRADIENT_MINIMUM,
-            "symmetric_relative": ok.GRADIENT_SYMMETRIC_RELATIVE, "capped": ok.GRADIENT_CAPPED}[form]
+            "symmetric_relative": ok.GRADIENT_SYMMETRIC_RELATIVE, "capped": ok.GRADIENT_CAPPED,
+            "difference": ok.GRADIENT_DIFFERENCE}[form]
     wp.launch(ok.pressure_gradient, len(x), inputs=[xa, p, kind, nl.neighbours, nl.count, lat.re_gradient, 0,
                                                     lat.pressure_gradient_coefficient, code, 1, 0, flags, 100.0, grad],
               device=device)

@@ -5,6 +5,7 @@ import warp as wp
 from mps_warp.case import parse_case
 from mps_warp.kernels import integration as ik
 from mps_warp.kernels import operators as ok
+from mps_warp.kernels import shifting as shk
 from mps_warp.solver import Solver
 from test_ppe import SMALL
 
@@ -30,6 +31,13 @@ def test_full_scene_runs_every_stage(monkeypatch):
                              "pressure_assembly", "pressure_solve", "corrector", "health"]
     for k in (ok.viscous_acceleration, ok.velocity_divergence, ik.collision_impulse, ik.apply_collision):
         assert k.key in names
+    assert shk.shifting_displacement.key not in names  # off unless the case asks
+
+
+def test_shifting_runs_after_the_corrector_when_asked(monkeypatch):
+    s, names = launched_kernels(monkeypatch, SMALL + "\n[shifting]\nenabled = true\n")
+    assert s.stage_names[s.stage_names.index("corrector") + 1] == "shifting"
+    assert shk.shifting_displacement.key in names and shk.apply_shift.key in names
 
 
 def test_inviscid_scene_without_collision_launches_no_such_kernel(monkeypatch):

@@ -1,0 +1,67 @@
+"""Particle shifting (Lind et al. 2012, in MPS form): a small move of each fluid particle away from where its
+neighbours crowd, which keeps the arrangement regular without a force. It lets the pressure gradient drop the
+pressure-proportional repulsion of eq. (5), which acts on a sheared arrangement like an elastic stiffness
+(docs/wave_tank.md, "Dispersion")."""
+
+import warp as wp
+
+from .kinds import FLUID
+from .weight import weight
+
+wp.set_module_options({"enable_backward": False})
+
+
+@wp.kernel
+def shifting_displacement(
+    x: wp.array(dtype=wp.vec3),
+    v: wp.array(dtype=wp.vec3),
+    kind: wp.array(dtype=wp.int32),
+    surface: wp.array(dtype=wp.int32),
+    n: wp.array(dtype=float),
+    neighbours: wp.array2d(dtype=wp.int32),
+    count: wp.array(dtype=wp.int32),
+    re: float,
+    weight_kind: int,
+    coefficient: float,
+    strength: float,
+    dt: float,
+    near_surface: float,
+    max_shift: float,
+    shift: wp.array(dtype=wp.vec3),
+):
+    """dr_i = -A l0 |v_i| dt grad C_i with grad C_i = 2 D/n0 sum r_ij W / |r_ij|^2 (the concentration gradient of
+    a uniform C = 1; it points to where the neighbours crowd), strength = A l0, coefficient = D/n0. At a surface
+    particle or where n_i < near_surface (its support cut by the surface) only the part tangent to the surface is
+    kept (the normal is -grad C / |grad C|), so that the surface is not pushed outwards. |dr_i| <= max_shift.
+    Every neighbour counts (fluid, wall, dummy): a particle too close to a wall moves away from it."""
+    i = wp.tid()
+    if kind[i] != FLUID:
+        shift[i] = wp.vec3(0.0)
+        return
+    xi = x[i]
+    s = wp.vec3(0.0)
+    for m in range(count[i]):
+        j = neighbours[m, i]
+        r = x[j] - xi
+        d = wp.length(r)
+        w = weight(d, re, weight_kind)
+        if w > 0.0:
+            s += w / (d * d) * r
+    grad_c = 2.0 * coefficient * s
+    dr = -strength * wp.length(v[i]) * dt * grad_c
+    g = wp.length(grad_c)
+    if (surface[i] == 1 or n[i] < near_surface) and g > 0.0:
+        normal = -grad_c / g
+        dr = dr - wp.dot(dr, normal) * normal
+    length = wp.length(dr)
+    if length > max_shift:
+        dr = dr * (max_shift / length)
+    shift[i] = dr
+
+
+@wp.kernel
+def apply_shift(kind: wp.array(dtype=wp.int32), shift: wp.array(dtype=wp.vec3), x: wp.array(dtype=wp.vec3)):
+    """x += dr, fluid only (the velocity is left as it is: the move is a regularisation, not a flow)."""
+    i = wp.tid()
+    if kind[i] == FLUID:
+        x[i] = x[i] + shift[i]
