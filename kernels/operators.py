@@ -70,6 +70,7 @@ CORRECTION_NONE = wp.constant(0)
 CORRECTION_SURFACE = wp.constant(1)  # the first-order correction at free-surface particles only
 CORRECTION_ALL = wp.constant(2)
 
+
 @wp.kernel
 def pressure_gradient(
     x: wp.array(dtype=wp.vec3),

@@ -120,8 +120,8 @@ def dam_break_front(solver, T_end: float, progress=None) -> np.ndarray:
         if progress:
             progress(info)
         st = solver.state
-        rows.append((solver.time * scale,
-                     surge_front(st.x.numpy(), solver.particles.kind, st.n.numpy(), solver.lattice.n0, case.spacing) / a))
+        front = surge_front(st.x.numpy(), solver.particles.kind, st.n.numpy(), solver.lattice.n0, case.spacing)
+        rows.append((solver.time * scale, front / a))
     return np.array(rows)
 
 

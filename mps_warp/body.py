@@ -3,10 +3,10 @@
 A body is a polygon filled with particles on the fluid's lattice (upright): its outer walls.wall_layers layers
 (one by default) are WALL (in the PPE), the next layers DUMMY (they complete the supports of the hull and of the
 fluid next to it), deeper sites are left out. A box whose faces fall between lattice lines (the paper's box: draft
-0.05 m = 12.5 spacings of 0.004 m) is moved by half a spacing onto the lattice, since a half-spacing gap to the water would leave the
-hull's number density short and its particles flagged as free surface; the whole body moves, its centre of
-gravity with it (the body itself is unchanged, only its place in the tank, by at most l0/2 per axis), and the
-move is reported (`shift`). The body is then turned by its initial angle about its centre of
+0.05 m = 12.5 spacings of 0.004 m) is moved by half a spacing onto the lattice, since a half-spacing gap to the
+water would leave the hull's number density short and its particles flagged as free surface; the whole body
+moves, its centre of gravity with it (the body itself is unchanged, only its place in the tank, by at most l0/2
+per axis), and the move is reported (`shift`). The body is then turned by its initial angle about its centre of
 gravity; fluid sites inside it, or closer than 0.75 spacings to one of its particles, are removed.
 
 Motion (per degree of freedom q = surge x, heave y, roll theta of the centre of gravity): leapfrog, second

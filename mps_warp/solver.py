@@ -242,7 +242,8 @@ class Solver:
             wp.launch(bk.fluid_force_on_body, dim=b.count, device=self.device,
                       inputs=[b.index, s.x, s.v, s.p, s.kind, nl.neighbours, nl.count, L.re_gradient,
                               self.weight_kind, volume * L.pressure_gradient_coefficient,
-                              int(self.pressure.dummy_pressure), L.re_laplacian, viscous, cog, b.particle_force, b.particle_torque])
+                              int(self.pressure.dummy_pressure), L.re_laplacian, viscous, cog, b.particle_force,
+                              b.particle_torque])
 
     def _kick_bodies(self, dt) -> None:
         """At the end of a step: sum each body's particle forces (float64, on the host, deterministic) and kick
@@ -313,8 +314,8 @@ class Solver:
         self._launch(ok.pressure_gradient, [s.x, s.p, s.kind, nl.neighbours, nl.count, L.re_gradient,
                                             self.weight_kind, L.pressure_gradient_coefficient,
                                             GRADIENTS[self.case.mps.gradient], int(self.pressure.dummy_pressure),
-                                            CORRECTIONS[self.case.mps.gradient_correction], s.surface, self.repulsion_cap,
-                                            self.grad])
+                                            CORRECTIONS[self.case.mps.gradient_correction], s.surface,
+                                            self.repulsion_cap, self.grad])
         self._launch(ik.correct, [s.kind, self.grad, self.case.physics.density, dt, s.x, s.v])
 
     def shifting(self, dt):

@@ -80,7 +80,6 @@ def test_gradient_of_linear_field_is_exact(device, form):
     assert np.abs(g[:, 2]).max() == 0.0
 
 
-
 @pytest.mark.parametrize("correction", ["none", "surface", "all"])
 def test_gradient_at_the_free_surface(device, correction):
     """A hydrostatic field that is zero on the top row, P = -b (y - y_top): at the top row (flagged surface, half its
@@ -105,6 +104,7 @@ def test_gradient_at_the_free_surface(device, correction):
         np.testing.assert_allclose(surface_y, 1.0, rtol=1e-4)
         np.testing.assert_allclose(g[top & middle, 0], 0.0, atol=1e-4 * b)
     np.testing.assert_allclose(g[interior, 1], -b, rtol=2e-4)  # exact inside with or without the correction
+
 
 def test_laplacian_of_quadratic_is_exact(device):
     x, xa, lat, nl, kind, interior = setup(device)
