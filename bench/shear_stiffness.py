@@ -30,7 +30,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
 
 from mps_warp.kernels import operators as ok  # noqa: E402
-from mps_warp.lattice import LatticeConstants  # noqa: E402
+from mps_warp.lattice import WEIGHTS, LatticeConstants  # noqa: E402
 from mps_warp.neighbours import NeighbourList  # noqa: E402
 
 N = 96  # lattice of N x N
@@ -38,7 +38,7 @@ WAVELENGTH = 32  # spacings
 EPS = 0.02  # displacement amplitude [l0]
 
 
-def modulus(device, re: float, form: int, angle: float, transverse: bool) -> float:
+def modulus(device, re: float, form: int, angle: float, transverse: bool, weight: str = "non_singular") -> float:
     l0, rho, pressure = 1.0, 1.0, 1.0
     i, j = np.meshgrid(np.arange(N), np.arange(N), indexing="ij")
     x0 = np.zeros((N * N, 3))
@@ -49,7 +49,7 @@ def modulus(device, re: float, form: int, angle: float, transverse: bool) -> flo
     k = 2 * math.pi / (WAVELENGTH * l0)
     xi = EPS * l0 * np.sin(k * (x0 @ m))[:, None] * e[None, :]
     x = x0 + xi
-    lat = LatticeConstants.compute(2, l0, re * l0, re * l0, (re + 0.5) * l0)
+    lat = LatticeConstants.compute(2, l0, re * l0, re * l0, (re + 0.5) * l0, weight)
     nl = NeighbourList(len(x), (re + 0.5) * l0, 120, x.min(0) - l0, x.max(0) + l0, device)
     xa = wp.array(x.astype(np.float32), dtype=wp.vec3, device=device)
     nl.build(xa)
@@ -57,7 +57,7 @@ def modulus(device, re: float, form: int, angle: float, transverse: bool) -> flo
     kind = wp.zeros(len(x), dtype=wp.int32, device=device)
     flags = wp.zeros(len(x), dtype=wp.int32, device=device)
     grad = wp.zeros(len(x), dtype=wp.vec3, device=device)
-    wp.launch(ok.pressure_gradient, len(x), inputs=[xa, p, kind, nl.neighbours, nl.count, lat.re_gradient, 0,
+    wp.launch(ok.pressure_gradient, len(x), inputs=[xa, p, kind, nl.neighbours, nl.count, lat.re_gradient, WEIGHTS.index(weight),
                                                     lat.pressure_gradient_coefficient, form, 1,
                                                     ok.CORRECTION_NONE, flags, 0.0, grad], device=device)
     a = -grad.numpy().astype(float) / rho
@@ -69,14 +69,17 @@ def modulus(device, re: float, form: int, angle: float, transverse: bool) -> flo
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--device", default="cpu")
+    p.add_argument("--weight", default="non_singular", choices=WEIGHTS)
+    p.add_argument("--radii", type=float, nargs="+", default=[2.1, 3.1, 4.0, 5.0])
     args = p.parse_args()
     wp.init()
+    print(f"weight: {args.weight}")
     print("| re [l0] | form | G / P at 0 deg | 22.5 deg | 45 deg | longitudinal / P (0 deg) |")
     print("|---|---|---|---|---|---|")
-    for re in (2.1, 3.1, 4.0, 5.0):
+    for re in args.radii:
         for name, form in (("symmetric (5)", ok.GRADIENT_SYMMETRIC), ("difference", ok.GRADIENT_DIFFERENCE)):
-            g = [modulus(args.device, re, form, a, True) for a in (0.0, 22.5, 45.0)]
-            lon = modulus(args.device, re, form, 0.0, False)
+            g = [modulus(args.device, re, form, a, True, args.weight) for a in (0.0, 22.5, 45.0)]
+            lon = modulus(args.device, re, form, 0.0, False, args.weight)
             print(f"| {re} | {name} | {g[0]:+.3f} | {g[1]:+.3f} | {g[2]:+.3f} | {lon:+.3f} |")
 
 
