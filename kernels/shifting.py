@@ -27,12 +27,14 @@ def shifting_displacement(
     dt: float,
     near_surface: float,
     max_shift: float,
+    minimum_speed: float,
     shift: wp.array(dtype=wp.vec3),
 ):
-    """dr_i = -A l0 |v_i| dt grad C_i with grad C_i = 2 D/n0 sum r_ij W / |r_ij|^2 (the concentration gradient of
+    """dr_i = -A l0 max(|v_i|, minimum_speed) dt grad C_i with grad C_i = 2 D/n0 sum r_ij W / |r_ij|^2 (the concentration gradient of
     a uniform C = 1; it points to where the neighbours crowd), strength = A l0, coefficient = D/n0. At a surface
     particle or where n_i < near_surface (its support cut by the surface) only the part tangent to the surface is
-    kept (the normal is -grad C / |grad C|), so that the surface is not pushed outwards. |dr_i| <= max_shift.
+    kept (the outward normal is -F / |F|, F = sum r_ij W / |r_ij| the asymmetry vector of eq. (12)), so that the
+    surface is not pushed outwards. |dr_i| <= max_shift.
     Every neighbour counts (fluid, wall, dummy): a particle too close to a wall moves away from it."""
     i = wp.tid()
     if kind[i] != FLUID:
@@ -40,6 +42,7 @@ def shifting_displacement(
         return
     xi = x[i]
     s = wp.vec3(0.0)
+    f = wp.vec3(0.0)
     for m in range(count[i]):
         j = neighbours[m, i]
         r = x[j] - xi
@@ -47,11 +50,14 @@ def shifting_displacement(
         w = weight(d, re, weight_kind)
         if w > 0.0:
             s += w / (d * d) * r
+            f += w / d * r
     grad_c = 2.0 * coefficient * s
-    dr = -strength * wp.length(v[i]) * dt * grad_c
-    g = wp.length(grad_c)
+    dr = -strength * wp.max(wp.length(v[i]), minimum_speed) * dt * grad_c
+    g = wp.length(f)
     if (surface[i] == 1 or n[i] < near_surface) and g > 0.0:
-        normal = -grad_c / g
+        # the outward normal from the asymmetry vector of eq. (12) (unit vectors weighted by W): grad C itself
+        # weights the nearest neighbours by 1 / r^2 and is the shift's own direction, so it cannot be its normal
+        normal = -f / g
         dr = dr - wp.dot(dr, normal) * normal
     length = wp.length(dr)
     if length > max_shift:

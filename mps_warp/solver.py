@@ -324,7 +324,7 @@ class Solver:
         self._launch(shk.shifting_displacement, [s.x, s.v, s.kind, s.surface, s.n, nl.neighbours, nl.count,
                                                  L.re_density, self.weight_kind, L.surface_coefficient,
                                                  c.coefficient * l0, dt, c.near_surface * L.n0,
-                                                 c.max_displacement * l0, self.shift])
+                                                 c.max_displacement * l0, c.minimum_speed, self.shift])
         self._launch(shk.apply_shift, [s.kind, self.shift, s.x])
 
     def collision(self, dt):

@@ -15,7 +15,8 @@ RE = 3.1
 DT = 1.0e-3
 
 
-def shift_of(device, x, v, surface=None, strength=2.0 * L0, near_surface=0.0, max_shift=0.05 * L0):
+def shift_of(device, x, v, surface=None, strength=2.0 * L0, near_surface=0.0, max_shift=0.05 * L0,
+             minimum_speed=0.0):
     lat = LatticeConstants.compute(2, L0, RE * L0, RE * L0, (RE + 0.5) * L0)
     nl = NeighbourList(len(x), (RE + 0.5) * L0, 120, x.min(0) - L0, x.max(0) + L0, device)
     xa = wp.array(x.astype(np.float32), dtype=wp.vec3, device=device)
@@ -28,7 +29,8 @@ def shift_of(device, x, v, surface=None, strength=2.0 * L0, near_surface=0.0, ma
     out = wp.zeros(len(x), dtype=wp.vec3, device=device)
     wp.launch(shk.shifting_displacement, len(x), inputs=[xa, va, kind, flags, n, nl.neighbours, nl.count,
                                                           lat.re_density, 0, lat.surface_coefficient, strength, DT,
-                                                          near_surface * lat.n0, max_shift, out], device=device)
+                                                          near_surface * lat.n0, max_shift, minimum_speed, out],
+              device=device)
     return out.numpy().astype(float)
 
 
@@ -44,6 +46,18 @@ def test_no_shift_on_the_lattice_and_none_without_motion(device):
     assert np.abs(dr[inside]).max() < 1e-6 * L0
     x[middle(x), 0] += 0.2 * L0
     assert np.abs(shift_of(device, x, np.zeros_like(x))).max() == 0.0  # still particles are not moved
+
+
+def test_minimum_speed_shifts_still_water(device):
+    x = lattice_block(NX, NY, L0)
+    i = middle(x)
+    x[i, 0] += 0.2 * L0
+    still = shift_of(device, x, np.zeros_like(x), max_shift=1.0, minimum_speed=0.5)
+    moving = shift_of(device, x, np.tile([0.0, 0.5, 0.0], (len(x), 1)), max_shift=1.0)
+    assert still[i, 0] < 0.0
+    np.testing.assert_allclose(still[i], moving[i], rtol=1e-5, atol=1e-12)  # as if it moved at 0.5 m/s
+    faster = shift_of(device, x, np.tile([0.0, 1.0, 0.0], (len(x), 1)), max_shift=1.0, minimum_speed=0.5)
+    np.testing.assert_allclose(faster[i], 2.0 * moving[i], rtol=1e-5, atol=1e-12)  # a floor, not a constant
 
 
 def test_shift_away_from_a_crowded_neighbour(device):
@@ -67,8 +81,9 @@ def test_tangential_only_at_the_surface_and_bounded(device):
     free = shift_of(device, x, v, max_shift=1.0)  # not flagged: the missing neighbours above send it up
     assert free[i, 1] > 0.0  # away from the water: what the surface rule prevents
     dr = shift_of(device, x, v, surface=top, max_shift=1.0)
-    assert dr[i, 0] < 0.0
-    # what is left is perpendicular to -grad C, which is nearly vertical here
-    assert abs(dr[i, 1]) < 0.25 * abs(dr[i, 0])
+    # what is left is the part along the surface (its normal nearly vertical, tilted by the displaced particle):
+    # most of the free shift's horizontal part, and a small vertical part that does not point out of the water
+    assert dr[i, 0] < 0.5 * free[i, 0] < 0.0
+    assert -0.3 * abs(dr[i, 0]) < dr[i, 1] <= 1e-9 * L0
     bounded = shift_of(device, x, 100.0 * v, surface=top, max_shift=0.05 * L0)
     assert np.linalg.norm(bounded, axis=1).max() <= 0.05 * L0 * (1 + 1e-5)
