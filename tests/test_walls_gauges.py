@@ -96,7 +96,7 @@ def test_wave_tank_case_runs_its_pipeline(tmp_path):
 
     out = tmp_path / "wt"
     code = main(["run", os.path.join(CASES, "wave_tank_coarse.toml"), "--out", str(out), "--no-progress",
-                 "--set", "time.end=0.039", "--set", "output.vtk=false"])  # 30 steps of 1.3 ms
+                 "--set", "time.end=0.042", "--set", "output.vtk=false"])  # 30 steps of 1.4 ms
     assert code == 0
     with h5py.File(out / "results.h5") as f:
         assert f.attrs["status"] == "complete"
@@ -105,7 +105,7 @@ def test_wave_tank_case_runs_its_pipeline(tmp_path):
         assert len(t) == 30 and set(f["gauges"]) == {"time", "x1.00", "x1.25"}
         assert np.all(np.abs(f["gauges/x1.00"][:]) < 0.5 * 0.02)  # still water at 1 m so early
         from mps_warp.waves import PistonWave
-        wave = PistonWave(0.029, 0.8, 0.9, 9.81, 2.0)
+        wave = PistonWave(0.029, 0.8, 0.9, 9.81, 1.0)  # the case ramps over one period
         np.testing.assert_allclose(f["steps/paddle"][:], wave.position(f["steps/time"][:]), atol=1e-9)
 
 
