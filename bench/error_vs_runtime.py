@@ -39,7 +39,7 @@ def table(rows: list[dict]) -> str:
 
 
 def plot(rows: list[dict], path: str) -> None:
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    fig, ax = plt.subplots(figsize=(11, 4.8))
     groups = sorted({(r["device"], r["gradient"]) for r in rows})
     for device, form in groups:
         g = sorted((r for r in rows if (r["device"], r["gradient"]) == (device, form)), key=lambda r: r["wall_s"])
@@ -51,7 +51,7 @@ def plot(rows: list[dict], path: str) -> None:
     ax.set_ylabel("|wave-height error| at x = 1 m [%]")
     ax.set_title("Paper wave tank (T = 0.8 s, H = 29 mm, h = 0.9 m)")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
     fig.tight_layout()
     fig.savefig(path, dpi=120)
 
