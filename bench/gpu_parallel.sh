@@ -18,7 +18,7 @@ RE5="--set mps.re_density=5.0 --set mps.re_gradient=5.0 --set mps.re_laplacian=5
 PAIR5="--set mps.re_density=5.0 --set mps.re_gradient=5.0 --set mps.re_laplacian=3.1"  # 5.0 l0 for density and gradient, the PPE's 3.1 l0 (its cost)
 G5="--set mps.re_gradient=5.0"  # the gradient and divergence at 5.0 l0, density, surface and PPE at 3.1 (2026-12-15, seventh session)
 CS25="--set mps.gradient=capped --set mps.repulsion_cap=2.5 --set shifting.enabled=true --set shifting.coefficient=10"  # capped repulsion + shifting (2026-12-15, eighth session)
-DIFFS="--set mps.gradient=difference --set mps.gradient_correction=all --set shifting.enabled=true --set shifting.coefficient=10 --set shifting.minimum_speed=0.1"  # no repulsion, shifting with a floor speed (2026-12-15, ninth session)
+DIFFS="--set mps.gradient=difference --set mps.gradient_correction=all --set shifting.enabled=true --set shifting.coefficient=10 --set shifting.minimum_speed=0.1 --set collision.distance=0.8"  # the coarse case's scheme: no repulsion, shifting with a floor speed (2026-12-15, ninth session)
 CAND="$PAIR5 --set collision.distance=0.8 --set walls.dummy_pressure=hydrostatic"  # the candidate default (2026-12-15)
 job_args() {  # JOB -> "case file|extra --set options". The cases as shipped use one radius of 3.1 l0 (2026-12-14).
   case $1 in
