@@ -57,7 +57,8 @@ def main(argv=None) -> int:
     import matplotlib.pyplot as plt
 
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.2))
-    print("| run | gauges | k fitted [1/m] (theory 6.288) | against the complete linear solution | H1 / H1 linear at 1 m |")
+    print("| run | gauges | k fitted [1/m] (theory 6.288) | against the complete linear solution "
+          "| H1 / H1 linear at 1 m |")
     print("|---|---|---|---|---|")
     runs = sorted((analyse(path) for path in glob.glob(os.path.join(DATA, "dispersion_l0_*_gauges.npz"))),
                   key=lambda run: (-run[0], run[3]))  # coarsest first

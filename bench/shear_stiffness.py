@@ -57,7 +57,8 @@ def modulus(device, re: float, form: int, angle: float, transverse: bool, weight
     kind = wp.zeros(len(x), dtype=wp.int32, device=device)
     flags = wp.zeros(len(x), dtype=wp.int32, device=device)
     grad = wp.zeros(len(x), dtype=wp.vec3, device=device)
-    wp.launch(ok.pressure_gradient, len(x), inputs=[xa, p, kind, nl.neighbours, nl.count, lat.re_gradient, WEIGHTS.index(weight),
+    wp.launch(ok.pressure_gradient, len(x), inputs=[xa, p, kind, nl.neighbours, nl.count, lat.re_gradient,
+                                                    WEIGHTS.index(weight),
                                                     lat.pressure_gradient_coefficient, form, 1,
                                                     ok.CORRECTION_NONE, flags, 0.0, grad], device=device)
     a = -grad.numpy().astype(float) / rho

@@ -5,17 +5,19 @@ wavemaker, a beach or gauge windows.
                                   [--set KEY=VALUE ...]
 
 The tank is L long (`--waves m`: m L) with water h = L / 2 deep; the mode eta = a sin(omega t) cos(k x), k = 2 pi / L
-(its slope vanishes at both walls), a = 0.0145 L (k a = 0.091, the wave tank's steepness). With L = 1 m it is the wave tank's
-wave (k = 6.28 1/m, deep water, T = 0.8003 s from omega^2 = g k tanh(k h)). The water starts flat with the mode's
-velocity at its peak (potential flow):
+(its slope vanishes at both walls), a = 0.0145 L (k a = 0.091, the wave tank's steepness). With L = 1 m it is the
+wave tank's wave (k = 6.28 1/m, deep water, T = 0.8003 s from omega^2 = g k tanh(k h)). The water starts flat with
+the mode's velocity at its peak (potential flow; with `--settle S`, after S seconds at rest, added to what the
+particles then have):
     u = -a omega cosh(k y) / sinh(k h) sin(k x),   v = a omega sinh(k y) / sinh(k h) cos(k x)   (y from the bottom)
 Two gauges 0.1 L from each wall read the surface; their mean is fitted by a damped sinusoid, e^{-d t} (A sin w t +
 B cos w t) + c, over the periods run; the mean zero up-crossing period is printed beside it. The whole fluid's
 velocity projected on the mode's (sum v . phi / sum phi . phi, a omega cos(omega t) in theory) is fitted by a damped
 sinusoid as well: far less noisy than two gauges. Columns: L, l0, overrides, particles, fitted period, crossing
 period, theory, error of the fitted omega, fitted amplitude / a at the gauges, damping d [1/s], level c [mm], then
-the modal fit's omega error, amplitude / (a omega) and damping [1/s], wall time. At a fixed frequency a relative error e in omega is an error of about -2 e in
-the wavenumber (deep water, omega^2 ~ g k): a wave 1 / (1 + e)^2 times as long.
+the modal fit's omega error, amplitude / (a omega) and damping [1/s], wall time. At a fixed frequency a relative
+error e in omega is an error of about -2 e in the wavenumber (deep water, omega^2 ~ g k): a wave 1 / (1 + e)^2 times
+as long.
 """
 
 from __future__ import annotations
@@ -147,10 +149,12 @@ def main(argv=None) -> int:
     p.add_argument("--spacing", type=float, default=0.02)
     p.add_argument("--periods", type=float, default=3.0)
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
-    p.add_argument("--save", default="", help="write the gauge series (t, eta) to this .npz file")
+    p.add_argument("--save", default="", help="write the series (t, eta, modal) to this .npz file")
     a = p.parse_args(argv)
     r = run(a.length, a.spacing, a.periods, a.device, a.set, a.save, a.waves, a.settle)
-    print(f"| {a.waves} x {a.length}{f', settled {a.settle:g} s' if a.settle else ''} | {r['spacing']} | {' '.join(r['overrides']) or 'as shipped'} | {r['particles']} | "
+    settled = f", settled {a.settle:g} s" if a.settle else ""
+    print(f"| {a.waves} x {a.length}{settled} | {r['spacing']} | {' '.join(r['overrides']) or 'as shipped'} | "
+          f"{r['particles']} | "
           f"{2 * math.pi / r['omega']:.4f} | {r['crossing_period']:.4f} | {2 * math.pi / r['omega_theory']:.4f} | "
           f"{100 * r['error']:+.2f} % | "
           f"{r['amplitude']:.3f} | {r['damping']:.3f} | {1000 * r['level']:+.2f} | {100 * r['modal_error']:+.2f} % | "

@@ -30,8 +30,9 @@ def shifting_displacement(
     minimum_speed: float,
     shift: wp.array(dtype=wp.vec3),
 ):
-    """dr_i = -A l0 max(|v_i|, minimum_speed) dt grad C_i with grad C_i = 2 D/n0 sum r_ij W / |r_ij|^2 (the concentration gradient of
-    a uniform C = 1; it points to where the neighbours crowd), strength = A l0, coefficient = D/n0. At a surface
+    """dr_i = -A l0 max(|v_i|, minimum_speed) dt grad C_i with grad C_i = 2 D/n0 sum r_ij W / |r_ij|^2 (the
+    concentration gradient of a uniform C = 1; it points to where the neighbours crowd), strength = A l0,
+    coefficient = D/n0. F is accumulated in the same neighbour loop (surface.asymmetry gives only |F|). At a surface
     particle or where n_i < near_surface (its support cut by the surface) only the part tangent to the surface is
     kept (the outward normal is -F / |F|, F = sum r_ij W / |r_ij| the asymmetry vector of eq. (12)), so that the
     surface is not pushed outwards. |dr_i| <= max_shift.
