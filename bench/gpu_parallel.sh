@@ -43,6 +43,9 @@ job_args() {  # JOB -> "case file|extra --set options". The cases as shipped use
     disp_0.004_cs25)      echo "bench/dispersion.toml|$CS25" ;;
     disp_0.004_diffs)     echo "bench/dispersion.toml|$DIFFS" ;;
     disp_0.01_diffs)      echo "bench/dispersion.toml|$L01 $DIFFS" ;;
+    disp10_0.004_diffs)   echo "bench/dispersion.toml|--set time.end=10 $DIFFS" ;;  # the paper's 10 s, eleven gauges
+    rolling_diffs)        echo "cases/rolling_box.toml|$DIFFS" ;;
+    decay_diffs)          echo "cases/roll_decay.toml|$DIFFS" ;;
     rolling_g5)           echo "cases/rolling_box.toml|$G5" ;;
     decay_g5)             echo "cases/roll_decay.toml|$G5" ;;
     rolling_cand)         echo "cases/rolling_box.toml|$CAND" ;;
