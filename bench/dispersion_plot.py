@@ -44,7 +44,8 @@ def analyse(path: str):
     return spacing, wave, reports, label
 
 
-SCHEMES = {"": "one radius 3.1 l0 (shipped)", "g5": "re_gradient 5.0 l0", "cs25": "capped 2.5 l0 + shifting"}
+SCHEMES = {"": "eq. (5), one radius 3.1 l0", "g5": "eq. (5), re_gradient 5.0 l0", "cs25": "capped 2.5 l0 + shifting",
+           "diffs": "difference + shifting (shipped), 10 s"}
 
 
 def main(argv=None) -> int:
