@@ -38,16 +38,28 @@ def table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def scheme(r: dict) -> str:
+    """The scheme a row belongs to: its gradient text without the parenthesised remark."""
+    return r["gradient"].split(" (")[0]
+
+
+def short_device(r: dict) -> str:
+    return "CPU" if r["device"].startswith("CPU") else ("H200" if "H200" in r["device"] else "H100")
+
+
 def plot(rows: list[dict], path: str) -> None:
+    """One line per scheme across devices (a spacing runs where it fits), the device in each point's label."""
     fig, ax = plt.subplots(figsize=(11, 4.8))
-    groups = sorted({(r["device"], r["gradient"]) for r in rows})
-    for device, form in groups:
-        g = sorted((r for r in rows if (r["device"], r["gradient"]) == (device, form)), key=lambda r: r["wall_s"])
-        ax.loglog([r["wall_s"] for r in g], [abs(r["h_error_pct"]) for r in g], "o-", label=f"{device}, {form}")
+    for form in sorted({scheme(r) for r in rows}):
+        g = sorted((r for r in rows if scheme(r) == form), key=lambda r: r["wall_s"])
+        line, = ax.loglog([r["wall_s"] for r in g], [abs(r["h_error_pct"]) for r in g], "-", alpha=0.6,
+                          label=form)
         for r in g:
-            ax.annotate(f"{r['l0']:g} m", (r["wall_s"], abs(r["h_error_pct"])), textcoords="offset points",
-                        xytext=(4, 4), fontsize=8)
-    ax.set_xlabel("wall time [s] (to the run's simulated end)")
+            ax.plot(r["wall_s"], abs(r["h_error_pct"]), "o" if short_device(r) == "CPU" else "s",
+                    color=line.get_color())
+            ax.annotate(f"{r['l0']:g} m, {short_device(r)}", (r["wall_s"], abs(r["h_error_pct"])),
+                        textcoords="offset points", xytext=(4, 4), fontsize=7)
+    ax.set_xlabel("wall time [s] (to the run's simulated end; circles CPU, squares GPU)")
     ax.set_ylabel("|wave-height error| at x = 1 m [%]")
     ax.set_title("Paper wave tank (T = 0.8 s, H = 29 mm, h = 0.9 m)")
     ax.grid(True, which="both", alpha=0.3)
