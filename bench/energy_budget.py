@@ -38,7 +38,6 @@ class EnergyMeter:
     """A Solver.timer stand-in: runs each stage and books the change of the fluid's mechanical energy to it."""
 
     def __init__(self, solver, rest_energy: float):
-        self.fluid = solver.particles.kind == FLUID
         self.mass = solver.case.physics.density * solver.case.spacing ** solver.case.physics.dimensions
         self.g = np.array([*solver.case.physics.gravity, 0.0])
         self.rest = rest_energy
@@ -47,7 +46,8 @@ class EnergyMeter:
 
     def energy(self) -> float:
         s = self.solver.state
-        x, v = s.x.numpy()[self.fluid], s.v.numpy()[self.fluid]
+        fluid = s.kind.numpy() == FLUID  # now: the memory order changes every particles.reorder_every steps
+        x, v = s.x.numpy()[fluid], s.v.numpy()[fluid]
         return float(self.mass * (0.5 * np.sum(v * v) - np.sum(x @ self.g))) - self.rest
 
     def __call__(self, name, fn, dt, device):
@@ -74,7 +74,7 @@ def run(spacing: float, periods: float, settle: float, device: str, overrides: l
         while s.time < settle - 1e-9:
             s.step()
     wave, rest = solvers
-    fluid = wave.particles.kind == FLUID
+    fluid = wave.state.kind.numpy() == FLUID
     x, v = wave.state.x.numpy(), wave.state.v.numpy()
     X, Y = x[fluid, 0], x[fluid, 1]
     v[fluid, 0] += -amplitude * omega * np.cosh(k * Y) / math.sinh(k * depth) * np.sin(k * X)

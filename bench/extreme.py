@@ -60,7 +60,7 @@ RUNS = [  # name, case file, overrides, what it checks
 
 def interior_density(s, n0) -> float:
     n, surf = s.state.n.numpy(), s.state.surface.numpy()
-    keep = (s.particles.kind == FLUID) & (surf == 0)
+    keep = (s.state.kind.numpy() == FLUID) & (surf == 0)
     return float(n[keep].mean() / n0) if keep.any() else float("nan")
 
 
@@ -73,9 +73,7 @@ def run_one(name, path, overrides, device):
     except CaseError as e:
         row["outcome"] = f"refused: {e}"
         return row
-    kind, l0, tank = s.particles.kind, case.spacing, case.tank
-    right_wall = (kind == WALL) & (s.particles.x[:, 0] > tank.width)
-    fluid = kind == FLUID
+    l0, tank = case.spacing, case.tank
     first = None
     t0 = time.perf_counter()
     try:
@@ -83,7 +81,9 @@ def run_one(name, path, overrides, device):
             info = s.step()
             row["vmax"] = max(row["vmax"], info.max_velocity)
             if info.step % 10 == 0 or info.step == 1:
-                x = s.state.x.numpy()[fluid]
+                kind, x_all = s.state.kind.numpy(), s.state.x.numpy()  # (the memory order changes: reorder)
+                fluid, right_wall = kind == FLUID, (kind == WALL) & (x_all[:, 0] > tank.width)
+                x = x_all[fluid]
                 left = s.motion.position(s.time) if s.motion is not None else 0.0  # the piston's face
                 beyond = np.maximum.reduce([left - x[:, 0], x[:, 0] - tank.width, -x[:, 1]])  # past a wall's face [m]
                 row["escaped"] = max(row["escaped"], int((beyond > 0).sum()))

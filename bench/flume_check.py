@@ -41,13 +41,13 @@ def main(argv=None) -> int:
     case = load_case(os.path.join(HERE, "..", "cases", "wave_tank_short.toml"), ["output.vtk=false"] + args.overrides)
     s = Solver(case, args.device)
     l0 = case.spacing
-    fluid = s.particles.kind == FLUID
     still = max(b.y[1] for b in case.fluid)
     t, eta, start = [], [], None
     wall = time.perf_counter()
     while s.time < case.time.end - 1e-9:
         info = s.step()
         if start is None:
+            fluid = s.state.kind.numpy() == FLUID
             start = s.state.n.numpy()[fluid], s.state.surface.numpy()[fluid] == 1
         t.append(info.time)
         eta.append(info.gauges[0])
@@ -56,6 +56,7 @@ def main(argv=None) -> int:
     t, eta = np.array(t), np.array(eta, dtype=float)
     xg = case.gauge[0].x
     r = analyse_gauge(t, eta, xg, wave, steady_window(case, wave, xg, t[-1]), case.gauge[0].name)
+    fluid = s.state.kind.numpy() == FLUID  # the memory order changes every particles.reorder_every steps
     xs = s.state.x.numpy()[fluid]
     behind = inside_polygon(xs[:, 0], xs[:, 1], beach_polygon(case))
     depth = (case.beach.slope * (xs[:, 0] - case.beach.toe) - xs[:, 1]) / np.hypot(1.0, case.beach.slope)

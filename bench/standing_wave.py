@@ -89,9 +89,9 @@ def make_solver(length: float, spacing: float, periods: float, device: str, over
                        left=0.1 * length, right=(waves - 0.1) * length)
     case = parse_case(text, overrides, name="standing_wave")
     s = Solver(case, device)
-    fluid = s.particles.kind == FLUID
     while s.time < settle - 1e-9:
         s.step()
+    fluid = s.state.kind.numpy() == FLUID  # after the settling: the memory order changes (particles.reorder_every)
     x, v = s.state.x.numpy(), s.state.v.numpy()
     X, Y = x[fluid, 0], x[fluid, 1]
     v[fluid, 0] += -amplitude * omega * np.cosh(k * Y) / math.sinh(k * depth) * np.sin(k * X)
@@ -103,7 +103,6 @@ def make_solver(length: float, spacing: float, periods: float, device: str, over
 def run(length: float, spacing: float, periods: float, device: str, overrides: list[str], save: str = "",
         waves: int = 1, settle: float = 0.0) -> dict:
     s, end, k, omega, amplitude = make_solver(length, spacing, periods, device, overrides, waves, settle)
-    fluid = s.particles.kind == FLUID
     depth = 0.5 * length
     t, eta, modal = [], [], []
     start = time.perf_counter()
@@ -111,6 +110,7 @@ def run(length: float, spacing: float, periods: float, device: str, overrides: l
         info = s.step()
         t.append(info.time - settle)
         eta.append(0.5 * (info.gauges[0] + info.gauges[1]))
+        fluid = s.state.kind.numpy() == FLUID
         modal.append(modal_amplitude(s.state.x.numpy()[fluid], s.state.v.numpy()[fluid], k, depth))
     wall = time.perf_counter() - start
     t, eta, modal = np.array(t), np.array(eta, dtype=float), np.array(modal)

@@ -83,17 +83,18 @@ def hydrostatic_check(solver, window_start: float, progress=None) -> dict:
         if progress:
             progress(info)
         if solver.time >= window_start:
-            p = solver.state.p.numpy()[fluid]
-            y = solver.state.x.numpy()[fluid, 1]
+            p_all = solver.initial_order(solver.state.p.numpy())
+            p = p_all[fluid]
+            y = solver.initial_order(solver.state.x.numpy())[fluid, 1]
             p_sum += np.bincount(rows, p, nrows)
             y_sum += np.bincount(rows, y, nrows)
-            wall_p += solver.state.p.numpy()[bottom_wall].mean()
+            wall_p += p_all[bottom_wall].mean()
             samples += 1
     per_row = np.bincount(rows, minlength=nrows) * samples
     p_mean, y_mean = p_sum / per_row, y_sum / per_row
     exact = rho * g * (h - y_mean)
-    v = solver.state.v.numpy()[fluid]
-    y_end = solver.state.x.numpy()[fluid, 1]
+    v = solver.initial_order(solver.state.v.numpy())[fluid]
+    y_end = solver.initial_order(solver.state.x.numpy())[fluid, 1]
     return {
         "depth": h,
         "bottom_error": float(p_mean[0] / exact[0] - 1.0),
@@ -120,7 +121,7 @@ def dam_break_front(solver, T_end: float, progress=None) -> np.ndarray:
         if progress:
             progress(info)
         st = solver.state
-        front = surge_front(st.x.numpy(), solver.particles.kind, st.n.numpy(), solver.lattice.n0, case.spacing)
+        front = surge_front(st.x.numpy(), st.kind.numpy(), st.n.numpy(), solver.lattice.n0, case.spacing)
         rows.append((solver.time * scale, front / a))
     return np.array(rows)
 

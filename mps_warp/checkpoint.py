@@ -2,7 +2,7 @@
 rename), so that `mps-warp run --restart DIR` continues a stopped or killed run exactly where it was.
 
 A checkpoint holds the case (text, overrides, path), the particle fields the step reads (positions,
-velocities, pressure, number density, surface flags), the solver's clock (step, time, last maximum speed),
+velocities, pressure, number density, surface flags) and their memory order (`id`, kernels/reorder.py), the solver's clock (step, time, last maximum speed),
 the next frame time, and every step diagnostic, gauge reading and frame written so far. On restart results.h5
 is written anew from it, and frame files written after it are removed, so the restarted run's output is the
 output of a run that went straight through. On the same device the continued run is identical bit for bit.
@@ -44,6 +44,7 @@ def write_checkpoint(folder: Path, solver, output, next_frame: float) -> Path:
         f["case"].attrs["name"] = case.case.name
         for name in STATE_FIELDS:
             f[f"state/{name}"] = getattr(solver.state, name).numpy()
+        f["state/id"] = solver.state.id.numpy()  # the memory order (kernels/reorder.py)
         output.copy_history(f.create_group("history"))
     os.replace(tmp, path)
     return path
@@ -63,13 +64,15 @@ def read_checkpoint(folder: Path):
         overrides = json.loads(f["case/overrides"][()])
         case = parse_case(text, overrides, name=f["case"].attrs["name"], path=f["case"].attrs["path"])
         attrs = {k: f.attrs[k] for k in f.attrs}
-        state = {name: f[f"state/{name}"][:] for name in STATE_FIELDS}
+        state = {name: f[f"state/{name}"][:] for name in STATE_FIELDS + ("id",) if f"state/{name}" in f}
     return case, attrs, state
 
 
 def load_state(solver, attrs: dict, state: dict) -> None:
     if state["x"].shape[0] != solver.state.count:
         raise CaseError(f"the checkpoint holds {state['x'].shape[0]} particles, the case makes {solver.state.count}")
+    if "id" in state:  # a reordered run: put the new solver's particles in the checkpoint's memory order first
+        solver.apply_permutation(wp.array(state["id"], dtype=wp.int32, device=solver.device))
     for name in STATE_FIELDS:
         getattr(solver.state, name).assign(wp.array(state[name], dtype=getattr(solver.state, name).dtype,
                                                     device="cpu"))

@@ -240,6 +240,7 @@ class RunOutput:
         mesh.point_data["number_density"] = fields["n"] / self.solver.lattice.n0
         mesh.point_data["surface"] = fields["surface"].astype(np.int8)
         mesh.point_data["kind"] = fields["kind"].astype(np.int8)
+        mesh.point_data["id"] = fields["id"]  # the initial index (particles/ in results.h5): the order changes
         mesh.save(path, binary=True)
 
     def _write_pvd(self) -> None:
@@ -256,7 +257,7 @@ class RunOutput:
         g = self.h5.create_group("final")
         g.attrs["time"] = self.solver.time
         g.attrs["step"] = self.solver.step_count
-        for name in ("x", "v", "p", "n", "surface"):
+        for name in ("x", "v", "p", "n", "surface", "id"):
             g[name] = fields[name]
 
     def close(self, status: str, message: str = "", summary: dict | None = None) -> None:

@@ -35,6 +35,7 @@ from .kernels import gauges as gk
 from .kernels import integration as ik
 from .kernels import neighbours as nk
 from .kernels import operators as ok
+from .kernels import reorder as rk
 from .kernels import shifting as shk
 from .kernels import surface as sk
 from .kernels import walls as wk
@@ -173,6 +174,7 @@ class Solver:
         self.max_speed = 0.0
         self.timer: StageTimer | None = None
         self._last_good = None
+        self._sort = None  # radix-sort buffers of reorder()
         self._stepping = False
         self._started = _time.perf_counter()
 
@@ -378,7 +380,53 @@ class Solver:
         self.step_count += 1
         info = self._check(dt)
         self._stepping = False
+        every = self.case.particles.reorder_every
+        if every and self.step_count % every == 0:  # after the step's checks, so a failed step never sees it
+            self.reorder()
         return info
+
+    # -- memory order -------------------------------------------------------------------------------
+    def reorder(self) -> None:
+        """Sort the particles in memory by the cell (of the neighbour list's radius) they are in, column by
+        column: a particle's neighbours then sit in a few runs of nearby slots. Every per-particle array that
+        lives from step to step moves with them; `state.id` keeps each particle's initial index."""
+        n, h = self.state.count, self.list_radius
+        nx, ny = (max(1, int(math.ceil((self.particles.upper[d] - self.particles.lower[d]) / h))) for d in range(2))
+        if self._sort is None:
+            self._sort = (wp.zeros(2 * n, dtype=wp.int32, device=self.device),
+                          wp.zeros(2 * n, dtype=wp.int32, device=self.device))
+        keys, values = self._sort
+        wp.launch(rk.cell_keys, dim=n, device=self.device,
+                  inputs=[self.state.x, self.lower, 1.0 / h, nx, ny, keys, values])
+        wp.utils.radix_sort_pairs(keys, values, n, end_bit=max(1, (nx * ny).bit_length()))
+        self.apply_permutation(values[:n])
+
+    def initial_order(self, values: np.ndarray) -> np.ndarray:
+        """A host copy of a per-particle array, put back in the initial order (geometry.Particles's)."""
+        out = np.empty_like(values)
+        out[self.state.id.numpy()] = values
+        return out
+
+    def apply_permutation(self, perm: wp.array) -> None:
+        """Move particle perm[k] to slot k in every per-particle array that outlives a step, renumber the
+        indices that point at particles (dummy parents, body particle lists). The arrays keep their memory
+        (captured graphs and recorded launches stay valid)."""
+        n, d = self.state.count, self.device
+        inverse = wp.empty(n, dtype=wp.int32, device=d)
+        wp.launch(rk.invert, dim=n, device=d, inputs=[perm, inverse])
+        st = self.state
+        arrays = [st.x, st.v, st.p, st.n, st.surface, st.kind, st.id]
+        if self.motion is not None:
+            arrays += [self.group, self.rest]
+        for a in arrays:
+            moved = wp.empty_like(a)
+            wp.launch(rk.gather, dim=n, device=d, inputs=[a, perm, moved])
+            wp.copy(a, moved)
+        moved = wp.empty_like(st.parent)
+        wp.launch(rk.gather_index, dim=n, device=d, inputs=[st.parent, perm, inverse, moved])
+        wp.copy(st.parent, moved)
+        for b in self.bodies:
+            wp.launch(rk.renumber, dim=b.count, device=d, inputs=[b.index, inverse])
 
     def _save_last_good(self) -> None:
         """Device copies of the fields a step changes, taken before it (restore_last_good undoes the step)."""
@@ -452,9 +500,10 @@ class Solver:
         finite = np.isfinite(x).all(axis=1) & np.isfinite(v).all(axis=1)
         lo, hi = self.particles.lower, self.particles.upper
         inside = ((x >= lo) & (x <= hi)).all(axis=1)
-        wrong = np.flatnonzero(~(finite & inside) & (self.particles.kind != DUMMY))
+        kind, ids = self.state.kind.numpy(), self.state.id.numpy()
+        wrong = np.flatnonzero(~(finite & inside) & (kind != DUMMY))
         i = int(wrong[0])
         what = "non-finite (NaN or Inf) position or velocity" if not finite[i] else "left the domain"
-        return (f"went bad; first: {KIND_NAMES[int(self.particles.kind[i])]} particle {i}, {what}, at x = "
+        return (f"went bad; first: {KIND_NAMES[int(kind[i])]} particle {int(ids[i])}, {what}, at x = "
                 f"({x[i, 0]:.5g}, {x[i, 1]:.5g}) m, v = ({v[i, 0]:.4g}, {v[i, 1]:.4g}) m/s; domain "
                 f"[{lo[0]:g}, {hi[0]:g}] x [{lo[1]:g}, {hi[1]:g}] m")

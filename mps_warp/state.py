@@ -9,13 +9,16 @@ import warp as wp
 
 from .geometry import Particles
 
+FIELDS = ("x", "v", "p", "n", "surface", "kind", "parent", "id")
+
 
 @dataclass
 class ParticleState:
     """Device arrays of one particle set. Positions are vec3 (z = 0 in 2D) in float32.
 
     x, v: position [m] and velocity [m/s]; p: pressure [Pa]; n: number density at re_density;
-    surface: 1 where P = 0 was imposed; kind: kernels/kinds.py codes; parent: a dummy's wall particle.
+    surface: 1 where P = 0 was imposed; kind: kernels/kinds.py codes; parent: a dummy's wall particle;
+    id: the particle's index in the initial set (geometry.Particles), which reordering (kernels/reorder.py) keeps.
     """
 
     x: wp.array
@@ -25,6 +28,7 @@ class ParticleState:
     surface: wp.array
     kind: wp.array
     parent: wp.array
+    id: wp.array
 
     @classmethod
     def from_particles(cls, particles: Particles, device) -> "ParticleState":
@@ -37,6 +41,7 @@ class ParticleState:
             surface=wp.zeros(count, dtype=wp.int32, device=device),
             kind=wp.array(particles.kind, dtype=wp.int32, device=device),
             parent=wp.array(particles.parent, dtype=wp.int32, device=device),
+            id=wp.array(np.arange(count, dtype=np.int32), dtype=wp.int32, device=device),
         )
 
     @property
@@ -49,4 +54,4 @@ class ParticleState:
 
     def to_numpy(self) -> dict[str, np.ndarray]:
         """Host copies of every field (a synchronising copy)."""
-        return {name: getattr(self, name).numpy() for name in ("x", "v", "p", "n", "surface", "kind", "parent")}
+        return {name: getattr(self, name).numpy() for name in FIELDS}

@@ -25,13 +25,15 @@ def run(tmp_path, text, *extra):
 
 def test_frames_and_results(tmp_path):
     pv = pytest.importorskip("pyvista")
-    code, out = run(tmp_path, RUN)
+    code, out = run(tmp_path, RUN, "--set", "particles.reorder_every=7")  # the last frame is reordered
     assert code == 0
     frames = sorted((out / "frames").glob("*.vtp"))
     assert [f.name for f in frames] == ["frame_00000.vtp", "frame_00001.vtp", "frame_00002.vtp"]
     mesh = pv.read(frames[-1])
-    for name in ("pressure", "velocity", "number_density", "surface", "kind"):
+    for name in ("pressure", "velocity", "number_density", "surface", "kind", "id"):
         assert name in mesh.point_data
+    ids = mesh["id"]
+    assert not np.array_equal(ids, np.arange(mesh.n_points)) and np.array_equal(np.sort(ids), np.arange(mesh.n_points))
     assert mesh.n_points == mesh.point_data["kind"].shape[0] and set(np.unique(mesh["kind"])) == {0, 1, 2}
     assert mesh["velocity"].shape == (mesh.n_points, 3) and mesh.n_cells == mesh.n_points  # vertices
     series = ET.parse(out / "frames.pvd").getroot().find("Collection")
@@ -49,6 +51,9 @@ def test_frames_and_results(tmp_path):
         assert (steps["cg_residual"][:] <= 1e-6).all() and (steps["cg_iterations"][:] > 0).all()
         assert list(f["frames/step"][:]) == [0, 10, 20]
         assert f["particles/kind"].shape == (f.attrs["particle_count"],)
+        # `id` maps the frame's points to the particles/ rows: the kinds agree, and so do the end's fields
+        assert np.array_equal(f["particles/kind"][:][ids], mesh["kind"])
+        assert np.array_equal(f["final/id"][:], ids) and np.allclose(f["final/x"][:], mesh.points)
         assert f.attrs["particle_steps_per_second"] > 0
 
 

@@ -65,12 +65,12 @@ WAVES = {}
 def test_short_flume_wave_period_height_and_volume(device, scheme):
     case = load_case(os.path.join(CASES, "wave_tank_short.toml"), ["output.vtk=false"] + SCHEMES[scheme])
     s = Solver(case, device)
-    fluid = s.particles.kind == FLUID
-    count = int(fluid.sum())
+    count = int((s.particles.kind == FLUID).sum())
     t, eta, n_start = [], [], None
     while s.time < case.time.end - 1e-9:
         info = s.step()
         if n_start is None:
+            fluid = s.state.kind.numpy() == FLUID
             n_start = s.state.n.numpy()[fluid], s.state.surface.numpy()[fluid] == 1
         t.append(info.time)
         eta.append(info.gauges[0])
@@ -84,6 +84,7 @@ def test_short_flume_wave_period_height_and_volume(device, scheme):
     assert low < r.harmonic_height / wave.height < high
     # The beach keeps the water: no fluid particle inside the slope or lost, and the interior number density (the
     # water's volume per particle) within 1 % of the first step's.
+    fluid = s.state.kind.numpy() == FLUID  # the memory order changes every particles.reorder_every steps
     xs = s.state.x.numpy()[fluid]
     assert len(xs) == count and np.isfinite(xs).all()
     # Inside the slope's polygon means behind its ideal surface; the beach's wall particles sit on the lattice
