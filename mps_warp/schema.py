@@ -63,9 +63,10 @@ SECTIONS: dict[str, tuple[str, list[Key]]] = {
     "particles": ("The particle lattice.", [
         _k("spacing", "float", REQUIRED, "Initial particle spacing l0; every geometry length must be a multiple "
            "of it.", "m", low=0.0, low_open=True),
-        _k("reorder_every", "int", 100, "Sort the particles in memory by grid cell every this many steps, so that "
+        _k("reorder_every", "int", 0, "Sort the particles in memory by grid cell every this many steps, so that "
            "neighbours sit close in memory (kernels/reorder.py; the VTK frames' `id` array is each particle's "
-           "original index). 0: never.", "steps", low=0),
+           "original index). 0: never (the default until a GPU measures a gain; the CPU measured none, "
+           "bench/NOTES.md).", "steps", low=0),
     ]),
     "mps": ("MPS model: weight function and radii of interaction.", [
         _k("weight", "str", "non_singular", "Weight function: eq. (4) 'non_singular' (the paper's) or eq. (3) "

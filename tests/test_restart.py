@@ -15,7 +15,9 @@ from conftest import CASES
 from mps_warp.cli import main
 
 CASE = os.path.join(CASES, "hydrostatic.toml")
-ARGS = ["--no-progress", "--set", "time.end=0.3", "--set", "output.frame_interval=0.05"]
+# Reordered every 25 steps, so a checkpoint (every 40) holds a shuffled memory order and the restarted run reorders too.
+ARGS = ["--no-progress", "--set", "time.end=0.3", "--set", "output.frame_interval=0.05",
+        "--set", "particles.reorder_every=25"]
 COMPARED = ("time", "dt", "cg_iterations", "cg_residual", "max_velocity", "surface_count")
 
 
