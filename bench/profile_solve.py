@@ -3,7 +3,9 @@
     python bench/profile_solve.py --case cases/wave_tank.toml --device cuda --steps 10
     python bench/profile_solve.py --case cases/wave_tank_coarse.toml --device cpu --steps 5
 
-Runs the case for --steps steps (so the PPE is a real one), then times each piece on its own. On CUDA a piece is
+Runs the case for --steps steps (so the PPE is a real one), then times each piece on its own. On CUDA the PPE
+assembly with the multigrid setup (launched, not captured) is also split into its GPU activities (wp.timing_begin):
+the launched wall time minus their sum is the host's share (launches, the sort's temporary memory). On CUDA a piece is
 captured `--reps` times into one graph and the graph replayed, so a row is the piece's GPU time inside a graph
 (what the captured solve pays), launch gaps included; on the CPU it is the piece launched `--reps` times.
 """
@@ -74,6 +76,16 @@ def main(argv=None) -> None:
             P.assemble(solver.state, solver.nlist, solver.div, case.time.dt)
         wp.synchronize_device(device)
         rows.append(("assembly + multigrid setup (launched)", us((time.perf_counter() - t0) / 5)))
+        if device.is_cuda:  # its GPU activities (kernels, memsets, copies), each summed over the 5 assemblies
+            wp.timing_begin(cuda_filter=wp.TIMING_ALL)
+            for _ in range(5):
+                P.assemble(solver.state, solver.nlist, solver.div, case.time.dt)
+            activities: dict[str, float] = {}
+            for r in wp.timing_end():
+                activities[r.name] = activities.get(r.name, 0.0) + r.elapsed / 5  # ms per assembly
+            for name, ms in sorted(activities.items(), key=lambda item: -item[1]):
+                rows.append((f"  setup on the GPU: {name}", 1e3 * ms))
+            rows.append(("  setup on the GPU, all activities", 1e3 * sum(activities.values())))
     for name, value in rows:
         print(f"| {name} | {value:9.1f} us |")
     if mg is not None:
