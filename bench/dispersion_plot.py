@@ -28,7 +28,8 @@ DATA = os.path.join(HERE, "..", "docs", "data")
 def analyse(path: str):
     d = np.load(path)
     text = d["case"].item()
-    case = parse_case(text.decode() if isinstance(text, bytes) else str(text), [], name="dispersion")  # the spacing is an override: the analysis does not need it
+    # the spacing was an override: the analysis does not need it
+    case = parse_case(text.decode() if isinstance(text, bytes) else str(text), [], name="dispersion")
     m = re.search(r"l0_([0-9.]+)_(.*)_gauges", os.path.basename(path))
     spacing, tag = float(m.group(1)), m.group(2)  # tag: [scheme_]card, e.g. "h100" (as shipped) or "g5_h200"
     wave = regular_wave(case)
