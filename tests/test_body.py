@@ -163,19 +163,29 @@ def test_decay_figures_of_a_damped_sinusoid():
 
 
 DECAY = {}
+# The case as shipped (eq. (5)), and the scheme of the paper-scale body cases since 2026-12-16 (the difference
+# gradient with the corrective matrix, shifting, collisions from 0.8 l0).
+DECAY_SCHEMES = {"eq5": [],
+                 "difference": ["mps.gradient=difference", "mps.gradient_correction=all", "shifting.enabled=true",
+                                "shifting.coefficient=10", "shifting.minimum_speed=0.1", "collision.distance=0.8"]}
+# Damped period [s] and logarithmic decrement: the round-off spreads below, widened by about 5 % and 20 %.
+DECAY_BANDS = {"eq5": ((0.79, 0.87), (1.2, 1.85)), "difference": ((0.85, 0.95), (0.44, 0.72))}
 
 
-def test_roll_decay_at_a_coarse_spacing(device):
+@pytest.mark.parametrize("scheme", list(DECAY_SCHEMES))
+def test_roll_decay_at_a_coarse_spacing(device, scheme):
     """cases/roll_decay_coarse.toml (l0 = 0.02 m, draft 2.5 spacings, 2 s, one radius of 3.1 l0): the angle decays
     with a finite period, the same on every device. Hydrostatics alone (no added inertia) gives
     2 pi sqrt(I / (rho g V GM)) = 0.75 s; added inertia lengthens it (0.89 s at the paper's spacing, H100).
-    Measured on the CPU: period 0.828 s, log decrement 1.50, settling at -0.4 deg. Tolerances across devices: five
-    CPU runs whose only difference is round-off-sized (ppe.tolerance 5e-7 to 2e-6) spread over 0.828-0.834 s and
-    1.49-1.54; the bounds (5 %, 20 %) are several times that. With the former two radii (2.1 / 4.0 l0) the same
-    five runs spread from 0.91 to 1.19 s: that case was chaotic, and its CUDA half failed on the H100."""
+    Eq. (5), measured on the CPU: period 0.828 s, log decrement 1.50, settling at -0.4 deg. Tolerances across
+    devices: five CPU runs whose only difference is round-off-sized (ppe.tolerance 5e-7 to 2e-6) spread over
+    0.828-0.834 s and 1.49-1.54; the bounds (5 %, 20 %) are several times that. With the former two radii
+    (2.1 / 4.0 l0) the same five runs spread from 0.91 to 1.19 s: that case was chaotic, and its CUDA half failed on
+    the H100. The difference scheme (CPU, 2026-12-16, ppe.tolerance 5e-7, 7e-7, 1e-6, 2e-6): 0.8925-0.9020 s,
+    0.549-0.596, the swing after 1 s at most 0.36-0.38 of the release; its CUDA half has not yet run on a GPU."""
     from mps_warp.body_report import decay_figures
 
-    case = load_case(os.path.join(CASES, "roll_decay_coarse.toml"))
+    case = load_case(os.path.join(CASES, "roll_decay_coarse.toml"), DECAY_SCHEMES[scheme])
     s = Solver(case, device)
     rows = []
     while s.time < case.time.end - 1e-9:
@@ -183,16 +193,18 @@ def test_roll_decay_at_a_coarse_spacing(device):
         rows.append((info.time, info.bodies[0][2]))
     t, angle = np.array(rows).T
     d = decay_figures(t, angle)
-    print(f"\nroll decay on {device}: {d.text()}")
+    print(f"\nroll decay ({scheme}) on {device}: {d.text()}")
     first = abs(angle[0] - d.mean)
     assert np.all(np.abs(angle[t > 1.0] - d.mean) < 0.5 * first)  # it decays
-    assert 0.6 < d.period < 1.6 and d.decrement > 0
-    DECAY[device] = d
-    if device != "cpu" and "cpu" not in DECAY:
-        warnings.warn("the CPU run of this test was not selected: CPU-vs-{} comparison NOT made".format(device))
-    if device != "cpu" and "cpu" in DECAY:  # repeatable across devices
-        assert d.period == pytest.approx(DECAY["cpu"].period, rel=0.05)
-        assert d.decrement == pytest.approx(DECAY["cpu"].decrement, rel=0.2)
+    (t_low, t_high), (d_low, d_high) = DECAY_BANDS[scheme]
+    assert t_low < d.period < t_high and d_low < d.decrement < d_high
+    DECAY[scheme, device] = d
+    cpu = DECAY.get((scheme, "cpu"))
+    if device != "cpu" and cpu is None:
+        warnings.warn(f"the CPU run of this test ({scheme}) was not selected: CPU-vs-{device} comparison NOT made")
+    if device != "cpu" and cpu is not None:  # repeatable across devices
+        assert d.period == pytest.approx(cpu.period, rel=0.05)
+        assert d.decrement == pytest.approx(cpu.decrement, rel=0.2)
 
 
 def test_decay_figures_ignore_the_noise_after_the_decay():
