@@ -2,7 +2,9 @@
 wave at the 0.8 m gauge has the paddle's period and a first harmonic within the band the resolution study allows,
 the beach keeps the water, and CUDA gives the same wave as the CPU. Two schemes: the case as shipped (the difference
 gradient with the corrective matrix, shifting, collisions from 0.8 l0, dt = 1.4 ms; the scheme of every shipped
-wave case since 2026-12-16) and the paper's eq. (5) (the schema's defaults, dt = 0.9 ms).
+wave case since 2026-12-16) and the paper's eq. (5) (the schema's defaults, dt = 0.9 ms). Eq. (5)'s runs only where
+a GPU is present (its CPU run is the reference of its CUDA half; on the CPU-only CI machine it would cost 160 s of
+the 10-minute suite).
 
 Why the shipped scheme's band (CPU, bench/flume_check.py, 2026-12-16): four runs at dt = 1.4 ms whose only
 difference is round-off-sized (ppe.tolerance 5e-7, 7e-7, 1e-6, 2e-6) gave H1 / H = 0.955-1.010, spectral T
@@ -41,7 +43,7 @@ import warnings
 import numpy as np
 import pytest
 
-from conftest import CASES
+from conftest import CASES, DEVICES
 from mps_warp.analysis import column_packing
 from mps_warp.case import load_case
 from mps_warp.geometry import FLUID, beach_polygon, inside_polygon
@@ -63,6 +65,9 @@ WAVES = {}
 
 @pytest.mark.parametrize("scheme", list(SCHEMES))
 def test_short_flume_wave_period_height_and_volume(device, scheme):
+    if scheme == "eq5" and len(DEVICES) == 1:
+        pytest.skip("eq. (5)'s flume (160 s of CPU) runs as the CPU reference of its CUDA comparison, so only where a "
+                    "GPU is present; the CI's CPU-only suite tests the shipped scheme's flume")
     case = load_case(os.path.join(CASES, "wave_tank_short.toml"), ["output.vtk=false"] + SCHEMES[scheme])
     s = Solver(case, device)
     count = int((s.particles.kind == FLUID).sum())
