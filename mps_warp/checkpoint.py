@@ -3,9 +3,10 @@ rename), so that `mps-warp run --restart DIR` continues a stopped or killed run 
 
 A checkpoint holds the case (text, overrides, path), the particle fields the step reads (positions,
 velocities, pressure, number density, surface flags) and their memory order (`id`, kernels/reorder.py), the
-solver's clock (step, time, last maximum speed), the next frame time, and every step diagnostic, gauge reading and frame written so far. On restart results.h5
-is written anew from it, and frame files written after it are removed, so the restarted run's output is the
-output of a run that went straight through. On the same device the continued run is identical bit for bit.
+solver's clock (step, time, last maximum speed), the next frame time, and every step diagnostic, gauge reading
+and frame written so far. On restart results.h5 is written anew from it, and frame files written after it are
+removed, so the restarted run's output is the output of a run that went straight through. On the same device the
+continued run is identical bit for bit.
 """
 
 from __future__ import annotations

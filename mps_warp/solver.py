@@ -175,6 +175,7 @@ class Solver:
         self.timer: StageTimer | None = None
         self._last_good = None
         self._sort = None  # radix-sort buffers of reorder()
+        self._scratch: dict = {}  # gather buffers of apply_permutation()
         self._stepping = False
         self._started = _time.perf_counter()
 
@@ -412,17 +413,22 @@ class Solver:
         indices that point at particles (dummy parents, body particle lists). The arrays keep their memory
         (captured graphs and recorded launches stay valid)."""
         n, d = self.state.count, self.device
-        inverse = wp.empty(n, dtype=wp.int32, device=d)
+        scratch = self._scratch  # one array per dtype (and the inverse), allocated at the first reorder
+        if "inverse" not in scratch:
+            scratch["inverse"] = wp.empty(n, dtype=wp.int32, device=d)
+        inverse = scratch["inverse"]
         wp.launch(rk.invert, dim=n, device=d, inputs=[perm, inverse])
         st = self.state
         arrays = [st.x, st.v, st.p, st.n, st.surface, st.kind, st.id]
         if self.motion is not None:
             arrays += [self.group, self.rest]
         for a in arrays:
-            moved = wp.empty_like(a)
+            if a.dtype not in scratch:
+                scratch[a.dtype] = wp.empty_like(a)
+            moved = scratch[a.dtype]
             wp.launch(rk.gather, dim=n, device=d, inputs=[a, perm, moved])
             wp.copy(a, moved)
-        moved = wp.empty_like(st.parent)
+        moved = scratch[wp.int32]
         wp.launch(rk.gather_index, dim=n, device=d, inputs=[st.parent, perm, inverse, moved])
         wp.copy(st.parent, moved)
         for b in self.bodies:
