@@ -3,6 +3,7 @@
     python bench/bench_step.py --device cpu --sizes 2000 --steps 200
     python bench/bench_step.py --device cuda --sizes 25000,200000 --steps 200 --table bench/results.md
 
+The step is run with the launch policy of the solver (on CUDA: the whole step captured, bench/NOTES.md).
 Each size is still water 0.5 m deep at 0.01 m spacing in a tank as long as the size asks. The
 total time per step is measured with no synchronisation inside the step; a second pass with a device
 synchronisation around every stage gives the split by stage (which costs a little extra on CUDA).
@@ -20,6 +21,7 @@ import warp as wp
 
 import mps_warp
 import mps_warp.pressure
+import mps_warp.solver
 from mps_warp.case import load_case, parse_case
 from mps_warp.solver import Solver, StageTimer
 
@@ -106,10 +108,14 @@ def main(argv=None):
     p.add_argument("--steps", type=int, default=100)
     p.add_argument("--warmup", type=int, default=20)
     p.add_argument("--table", default=None, help="append the rows to this Markdown table")
-    p.add_argument("--no-capture", action="store_true", help="run the CUDA solve without graph capture")
+    p.add_argument("--no-capture", action="store_true", help="run the CUDA step and solve without graph capture")
+    p.add_argument("--no-step-capture", action="store_true",
+                   help="capture only the CUDA solve, not the whole step (the launch policy before 2026-12-16)")
     args = p.parse_args(argv)
     if args.no_capture:
         mps_warp.pressure.CAPTURE_SOLVE = False
+    if args.no_capture or args.no_step_capture:
+        mps_warp.solver.CAPTURE_STEP = False
     device = wp.get_device(args.device)
     name = device.name if device.is_cuda else "CPU (1 thread)"
     long_run = ["time.end=1e6"]  # never reach the end time while timing
@@ -120,7 +126,8 @@ def main(argv=None):
         count = solver.particles.count
         label = case.case.name
         if device.is_cuda:
-            label += " (captured solve)" if mps_warp.pressure.CAPTURE_SOLVE else " (no capture)"
+            label += (" (captured step)" if solver.capture else " (captured solve)" if mps_warp.pressure.CAPTURE_SOLVE
+                      else " (no capture)")
         floor = floor_ms(solver, its, name)
         ratio = "n/a" if floor is None else f"{total * 1e3 / floor:.1f}"
         row = (f"| {datetime.date.today()} | {name} | warp {wp.config.version} | {label} | {count:,} | {args.steps} | "

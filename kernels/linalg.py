@@ -3,11 +3,11 @@
 Scalars live on the device so that the iteration needs no host synchronisation:
 `dots` holds the reductions and `flags` the loop state, indexed by the constants below.
 
-Dot products are our own (`dot_partials`, `sum_partials`): they allocate nothing, so the whole solve can be
+Dot products are our own (`dot_tiles`, `sum_tiles`): they allocate nothing, so the whole solve can be
 captured in a CUDA graph (wp.utils.array_inner allocates, which a conditional graph body refuses), and they
-sum in a fixed order, so a solve is deterministic run to run. Thread t of the first pass sums the products
-t, t + P, t + 2P, ... (consecutive threads read consecutive addresses); later passes fold the P partial sums
-the same way down to one value. One pass can compute two dot products a.b and a.c that share a.
+sum in a fixed order, so a solve is deterministic run to run. Each block of the first pass sums one tile of
+products; later passes sum the tiles of partial sums down to one value (two passes up to DOT_TILE^2 elements).
+One pass can compute two dot products a.b and a.c that share a.
 """
 
 from typing import Any
@@ -32,47 +32,46 @@ ZERO_RHS = wp.constant(3)  # b == 0: the solution is zero
 N_FLAGS = 4
 
 
+# Elements per block of a dot product's pass (and partial sums per block of the later passes). A block's
+# threads load a tile and sum it in a fixed tree (wp.tile_sum), so consecutive threads read consecutive
+# addresses and every thread has several loads in flight.
+DOT_TILE = wp.constant(1024)
+
+
 @wp.kernel
-def dot_partials(
+def dot_tiles(a: wp.array(dtype=Any), b: wp.array(dtype=Any), out: wp.array(dtype=Any), offset: int):
+    """Block k: out[offset + k] = sum of a[m] b[m] over the k-th tile of DOT_TILE elements (zeros past the end)."""
+    k = wp.tid()
+    ta = wp.tile_load(a, shape=DOT_TILE, offset=k * DOT_TILE)
+    tb = wp.tile_load(b, shape=DOT_TILE, offset=k * DOT_TILE)
+    wp.tile_store(out, wp.tile_sum(wp.tile_map(wp.mul, ta, tb)), offset=offset + k)
+
+
+@wp.kernel
+def dot_tiles_pair(
     a: wp.array(dtype=Any),
     b: wp.array(dtype=Any),
     c: wp.array(dtype=Any),
-    pairs: int,
-    stride: int,
     out: wp.array(dtype=Any),
     offset: int,
+    stride: int,
 ):
-    """Thread t: out[offset + t] = sum_k a[k] b[k] and (pairs == 2) out[offset + stride + t] = sum_k a[k] c[k]
-    over k = t, t + stride, t + 2 stride, ..."""
-    t = wp.tid()
-    n = a.shape[0]
-    ab = out.dtype(0.0)
-    ac = out.dtype(0.0)
-    k = t
-    while k < n:
-        ak = a[k]
-        ab += ak * b[k]
-        if pairs == 2:
-            ac += ak * c[k]
-        k += stride
-    out[offset + t] = ab
-    if pairs == 2:
-        out[offset + stride + t] = ac
+    """Block k: out[offset + k] = a.b and out[offset + stride + k] = a.c over the k-th tile (a read once)."""
+    k = wp.tid()
+    ta = wp.tile_load(a, shape=DOT_TILE, offset=k * DOT_TILE)
+    tb = wp.tile_load(b, shape=DOT_TILE, offset=k * DOT_TILE)
+    tc = wp.tile_load(c, shape=DOT_TILE, offset=k * DOT_TILE)
+    wp.tile_store(out, wp.tile_sum(wp.tile_map(wp.mul, ta, tb)), offset=offset + k)
+    wp.tile_store(out, wp.tile_sum(wp.tile_map(wp.mul, ta, tc)), offset=offset + stride + k)
 
 
 @wp.kernel
-def sum_partials(
-    src: wp.array(dtype=Any), length: int, stride: int, out: wp.array(dtype=Any), offset: int
-):
-    """Thread (row, t) with t < stride: out[offset + row stride + t] = sum of src[row length + t + m stride]
-    over m, for the rows of `length` partial sums laid end to end in src."""
-    row, t = wp.tid()
-    s = out.dtype(0.0)
-    k = t
-    while k < length:
-        s += src[row * length + k]
-        k += stride
-    out[offset + row * stride + t] = s
+def sum_tiles(src: wp.array(dtype=Any), src_stride: int, out: wp.array(dtype=Any), offset: int, stride: int):
+    """Block (row, k): out[offset + row stride + k] = the sum of the k-th tile of row `row` of src (rows of
+    src_stride entries, a multiple of DOT_TILE, zero past the partial sums they hold)."""
+    row, k = wp.tid()
+    t = wp.tile_load(src, shape=DOT_TILE, offset=row * src_stride + k * DOT_TILE)
+    wp.tile_store(out, wp.tile_sum(t), offset=offset + row * stride + k)
 
 
 @wp.kernel

@@ -16,7 +16,8 @@ def build_neighbour_list(
     count: wp.array(dtype=wp.int32),
     most: wp.array(dtype=wp.int32),
 ):
-    """Lists every j != i with |x_j - x_i| < radius; stores up to neighbours.shape[0], counts all (most: max)."""
+    """Lists every j != i with |x_j - x_i| < radius; stores and counts up to neighbours.shape[0] (so a reader
+    never leaves the storage), and `most` is the largest true count (more than the capacity: build again)."""
     tid = wp.tid()
     i = wp.hash_grid_point_id(grid, tid)
     xi = x[i]
@@ -28,7 +29,7 @@ def build_neighbour_list(
                 if n < capacity:
                     neighbours[n, i] = j
                 n += 1
-    count[i] = n
+    count[i] = wp.min(n, capacity)
     wp.atomic_max(most, 0, n)
 
 

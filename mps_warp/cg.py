@@ -24,47 +24,49 @@ import warp as wp
 from .kernels import linalg as lk
 
 
-# Launch policy of the dot product: the first pass's width on CUDA (enough threads to stream the vectors
-# at full bandwidth), and the fold of each later pass. The CPU runs kernels on one thread: one pass, width 1.
-FIRST_WIDTH_CUDA = 4096
-ELEMENTS_PER_THREAD = 16
-FOLD = 64
+# Launch policy of the dot product: threads per block of its tiled passes (kernels/linalg.py). Measured before
+# (H100, 2026-12-14): strided partial sums over 4,096 threads, then 64, then 1, cost 33.6 us for a pair of dot
+# products over 240k unknowns, latency-bound (each thread's 59 loads one after another).
+DOT_BLOCK = 256
 
 
-def reduction_widths(count: int, device) -> list[int]:
-    """Thread counts of the passes of a dot product over `count` elements; the last is 1."""
-    if not wp.get_device(device).is_cuda:
-        return [1]
-    widths = [max(1, min(FIRST_WIDTH_CUDA, -(-count // ELEMENTS_PER_THREAD)))]
-    while widths[-1] > 1:
-        widths.append(-(-widths[-1] // FOLD))
-    return widths
+def pass_blocks(count: int) -> list[int]:
+    """Blocks of each pass of a dot product over `count` elements: tiles of the elements, then of the partial
+    sums, down to one; the last is 1."""
+    tile = int(lk.DOT_TILE)
+    blocks = [max(1, -(-count // tile))]
+    while blocks[-1] > 1:
+        blocks.append(-(-blocks[-1] // tile))
+    return blocks
 
 
 class Dot:
     """Deterministic dot products into slots of a device array, allocation-free (capturable)."""
 
-    def __init__(self, count: int, dtype, device, widths: list[int] | None = None):
+    def __init__(self, count: int, dtype, device):
         self.device = device
-        self.widths = reduction_widths(count, device) if widths is None else list(widths)
-        if self.widths[-1] != 1 or any(w < 1 for w in self.widths):
-            raise ValueError(f"dot-product pass widths must be positive and end with 1, got {self.widths}")
-        size = 2 * self.widths[0]
-        self.scratch = (wp.zeros(size, dtype=dtype, device=device), wp.zeros(size, dtype=dtype, device=device))
+        self.blocks = pass_blocks(count)
+        tile = int(lk.DOT_TILE)
+        # Pass k (but the last) writes its partial sums to its own buffer, in rows of strides[k] entries (room for
+        # two dot products): zeros past the partial sums, so the next pass's tiles may run over them.
+        self.strides = [-(-b // tile) * tile for b in self.blocks[:-1]]
+        self.scratch = [wp.zeros(2 * s, dtype=dtype, device=device) for s in self.strides]
 
     def __call__(self, a: wp.array, b: wp.array, out: wp.array, slot: int, c: wp.array | None = None) -> None:
         """out[slot] = a.b and, if c is given, out[slot + 1] = a.c."""
         pairs = 1 if c is None else 2
-        widths = self.widths
-        first_out, first_offset = (out, slot) if len(widths) == 1 else (self.scratch[0], 0)
-        wp.launch(lk.dot_partials, dim=widths[0], device=self.device,
-                  inputs=[a, b, b if c is None else c, pairs, widths[0], first_out, first_offset])
-        for level in range(1, len(widths)):
-            src = self.scratch[(level - 1) % 2]
-            last = level == len(widths) - 1
-            dst, offset = (out, slot) if last else (self.scratch[level % 2], 0)
-            wp.launch(lk.sum_partials, dim=(pairs, widths[level]), device=self.device,
-                      inputs=[src, widths[level - 1], widths[level], dst, offset])
+        last = len(self.blocks) - 1
+        dst, offset, stride = (out, slot, 1) if last == 0 else (self.scratch[0], 0, self.strides[0])
+        if c is None:
+            wp.launch_tiled(lk.dot_tiles, dim=[self.blocks[0]], inputs=[a, b, dst, offset], block_dim=DOT_BLOCK,
+                            device=self.device)
+        else:
+            wp.launch_tiled(lk.dot_tiles_pair, dim=[self.blocks[0]], inputs=[a, b, c, dst, offset, stride],
+                            block_dim=DOT_BLOCK, device=self.device)
+        for k in range(1, len(self.blocks)):
+            dst, offset, stride = (out, slot, 1) if k == last else (self.scratch[k], 0, self.strides[k])
+            wp.launch_tiled(lk.sum_tiles, dim=[pairs, self.blocks[k]], block_dim=DOT_BLOCK, device=self.device,
+                            inputs=[self.scratch[k - 1], self.strides[k - 1], dst, offset, stride])
 
 
 @dataclass
@@ -127,8 +129,11 @@ class ConjugateGradient:
 
     def result(self) -> SolveResult:
         """Iterations and true relative residual of the last solve (a host read)."""
-        flags = self.flags.numpy()
-        dots = self.dots.numpy().astype(np.float64)
+        return self.result_of(self.flags.numpy(), self.dots.numpy())
+
+    def result_of(self, flags: np.ndarray, dots: np.ndarray) -> SolveResult:
+        """The result from host copies of `flags` and `dots` (mps_warp/readback.py)."""
+        dots = dots.astype(np.float64)
         if flags[lk.ZERO_RHS]:
             return SolveResult(int(flags[lk.ITERATIONS]), 0.0, True)
         residual = float(np.sqrt(max(dots[lk.RR], 0.0) / dots[lk.BB]))

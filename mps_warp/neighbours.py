@@ -1,8 +1,8 @@
 """Neighbour list: a `wp.HashGrid` query once per step, stored as fixed-capacity columns.
 
 `neighbours[m, i]` is the m-th neighbour of particle i, `count[i]` how many there are. The capacity
-grows when a particle has more neighbours than fit (the build is then repeated), so no neighbour is
-ever dropped. Kernels always index `[m, i]`; the memory layout behind it is a per-device policy
+grows when a particle has more neighbours than fit (the build, or the solver's step, is then repeated),
+so no neighbour is ever dropped. Kernels always index `[m, i]`; the memory layout behind it is a per-device policy
 (`column_array`).
 """
 
@@ -43,13 +43,27 @@ class NeighbourList:
         return self.neighbours.shape[0]
 
     def build(self, x: wp.array) -> None:
-        self.grid.build(x, self.radius)
+        """Build the list, growing the capacity (and rebuilding) until every neighbour fits: one host read per
+        try. The solver's step uses `launch` and checks `fits` after the step instead (no read inside it)."""
         while True:
-            self.most.zero_()
-            wp.launch(nk.build_neighbour_list, dim=x.shape[0], device=self.device,
-                      inputs=[wp.uint64(self.grid.id), x, self.radius, self.neighbours, self.count, self.most])
+            self.launch(x)
             most = int(self.most.numpy()[0])
-            if most <= self.capacity:
+            if self.fits(most):
                 return
-            self.neighbours = column_array(int(most * 1.25) + 4, x.shape[0], wp.int32, self.device)
-            self.grown += 1
+            self.grow(most)
+
+    def launch(self, x: wp.array) -> None:
+        """Hash grid and list, with no host read (capturable): a particle with more neighbours than the capacity
+        keeps the first `capacity`, and `most` records how many the fullest one has."""
+        self.grid.build(x, self.radius)
+        self.most.zero_()
+        wp.launch(nk.build_neighbour_list, dim=x.shape[0], device=self.device,
+                  inputs=[wp.uint64(self.grid.id), x, self.radius, self.neighbours, self.count, self.most])
+
+    def fits(self, most: int) -> bool:
+        return most <= self.capacity
+
+    def grow(self, most: int) -> None:
+        """New storage for at least `most` neighbours per particle (then build again)."""
+        self.neighbours = column_array(int(most * 1.25) + 4, self.count.shape[0], wp.int32, self.device)
+        self.grown += 1

@@ -109,8 +109,10 @@ class PressureSolver:
 
         Launch policy: on CUDA the whole solve is captured once in a graph (its loops become conditional
         nodes, so no host synchronisation) and replayed; it is captured again when an array it uses is
-        reallocated. On the CPU the same calls run directly."""
-        if CAPTURE_SOLVE and self.device.is_cuda and wp.is_conditional_graph_supported():
+        reallocated. On the CPU the same calls run directly. Inside a capture of the whole step (solver.py) the
+        calls are simply recorded into it."""
+        capture = CAPTURE_SOLVE and self.device.is_cuda and not self.device.is_capturing
+        if capture and wp.is_conditional_graph_supported():
             key = tuple(a.ptr for a in (state.kind, state.surface, state.p, state.parent, state.x, self.coef, self.row))
             if self._graph is None or self._graph_key != key:
                 with wp.ScopedCapture(device=self.device) as capture:

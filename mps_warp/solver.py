@@ -16,6 +16,13 @@
     gauges      water level at the wave gauges                [only with [[gauge]]]
 
 A scene launches only the stages it needs; `Solver.stage_names` lists them.
+
+Launch policy: on CUDA each run of consecutive stages that take nothing from the host but the step `dt` (all but
+walls, bodies and body_forces, whose arguments are the step's poses) is captured in a CUDA graph the second time it
+runs with the same arguments, and replayed from then on; the step then reads its diagnostics back once
+(mps_warp/readback.py). Nothing inside a step waits for the host: the neighbour list's capacity is checked after
+the step, which is taken again (from the saved state) in the rare step that outgrew it. On the CPU the same stages
+run as plain launches.
 """
 
 from __future__ import annotations
@@ -42,6 +49,7 @@ from .kernels import walls as wk
 from .lattice import LatticeConstants
 from .neighbours import NeighbourList
 from .pressure import PressureSolver
+from .readback import Readback
 from .state import ParticleState
 from .timestep import adaptive_dt, check_time_step
 from .wavemaker import paddle_motion, still_water_depth
@@ -52,6 +60,10 @@ from .wavemaker import paddle_motion, still_water_depth
 LAST_GOOD_FIELDS = ("x", "v", "p", "n", "surface")
 GAUGE_HALF_WIDTH = 1.0
 GAUGE_MIN_DENSITY = 0.5
+# Stages whose launches take per-step values from the host (the paddle's and the bodies' poses): never captured.
+HOST_STAGES = ("walls", "bodies", "body_forces")
+# Launch policy switch (benchmarks turn it off to compare: bench/bench_step.py --no-capture).
+CAPTURE_STEP = True
 WEIGHT_KINDS = {"non_singular": 0, "original": 1}
 GRADIENTS = {"symmetric": ok.GRADIENT_SYMMETRIC, "minimum": ok.GRADIENT_MINIMUM,
              "symmetric_relative": ok.GRADIENT_SYMMETRIC_RELATIVE, "capped": ok.GRADIENT_CAPPED,
@@ -169,6 +181,11 @@ class Solver:
         self.lower = wp.vec3(*self.particles.lower)
         self.upper = wp.vec3(*self.particles.upper)
         self.stages = self._assemble_stages()
+        self.segments = self._segments()
+        self._graphs: dict[int, tuple] = {}  # segment -> (key, captured graph)
+        self._seen: dict[int, tuple] = {}  # segment -> key of its last uncaptured run
+        self.capture = CAPTURE_STEP and self.device.is_cuda and wp.is_conditional_graph_supported()
+        self.readback = self._readback()
         self.time = 0.0
         self.step_count = 0
         self.max_speed = 0.0
@@ -204,6 +221,32 @@ class Solver:
         if case.gauge:
             stages.append(("gauges", self.gauges))
         return stages
+
+    def _segments(self) -> list[tuple[bool, list]]:
+        """The stages in runs: (capturable, [(name, stage), ...]), a host stage alone in its run."""
+        out = []
+        for name, stage in self.stages:
+            capturable = name not in HOST_STAGES
+            if out and capturable and out[-1][0]:
+                out[-1][1].append((name, stage))
+            else:
+                out.append((capturable, [(name, stage)]))
+        return out
+
+    def _readback(self) -> Readback:
+        """What the host reads after each step, in one synchronisation."""
+        r = Readback(self.device)
+        r.add("counts", self.counts)
+        r.add("speed2", self.speed2)
+        r.add("most", self.nlist.most)
+        r.add("cg_flags", self.pressure.cg.flags)
+        r.add("cg_dots", self.pressure.cg.dots)
+        if self.case.gauge:
+            r.add("gauge_top", self.gauge_top)
+        for k, b in enumerate(self.bodies):
+            r.add(f"force{k}", b.particle_force)
+            r.add(f"torque{k}", b.particle_torque)
+        return r
 
     def _check_gauge_in_water(self, k: int, x: float) -> None:
         """A gauge needs water under it at the start (not over the dry part of a beach): fluid particles within
@@ -248,13 +291,13 @@ class Solver:
                               int(self.pressure.dummy_pressure), L.re_laplacian, viscous, cog, b.particle_force,
                               b.particle_torque])
 
-    def _kick_bodies(self, dt) -> None:
+    def _kick_bodies(self, dt, values: dict) -> None:
         """At the end of a step: sum each body's particle forces (float64, on the host, deterministic) and kick
         its free degrees of freedom; the next step's drift uses the new velocity."""
         frame = self.frame_gravity(self.time)
-        for b in self.bodies:
-            force = b.particle_force.numpy().astype(np.float64).sum(axis=0)
-            torque = b.particle_torque.numpy().astype(np.float64).sum(axis=0)
+        for k, b in enumerate(self.bodies):
+            force = values[f"force{k}"].astype(np.float64).sum(axis=0)
+            torque = values[f"torque{k}"].astype(np.float64).sum(axis=0)
             b.force = force[:2]
             b.torque_pressure, b.torque = float(torque[0]), float(torque[1])
             b.gravity = np.array([frame[0], frame[1]], dtype=float)
@@ -267,7 +310,7 @@ class Solver:
                                     GAUGE_HALF_WIDTH * self.case.spacing, self.gauge_top])
 
     def neighbours(self, dt):
-        self.nlist.build(self.state.x)
+        self.nlist.launch(self.state.x)  # its capacity is checked after the step (step())
 
     def viscosity(self, dt):
         s, nl, L = self.state, self.nlist, self.lattice
@@ -372,19 +415,69 @@ class Solver:
     def step(self) -> StepInfo:
         dt = self.next_dt()
         self._save_last_good()
-        for name, stage in self.stages:
-            if self.timer is None:
-                stage(dt)
-            else:
-                self.timer(name, stage, dt, self.device)
+        self._run_stages(dt)
+        values = self.readback.fetch()
+        most = int(values["most"][0])
+        if not self.nlist.fits(most):
+            # A particle has more neighbours than the list holds: take the step again from the saved state with
+            # a larger list (the same start positions, so it fits now).
+            self.restore_last_good()
+            self._stepping = True
+            self.nlist.grow(most)
+            self._run_stages(dt)
+            values = self.readback.fetch()
+            if not self.nlist.fits(int(values["most"][0])):
+                raise SimulationError(f"step {self.step_count + 1}: the neighbour list outgrew its new capacity "
+                                      f"({self.nlist.capacity}) on the retaken step", step=self.step_count + 1,
+                                      time=self.time)
         self.time += dt
         self.step_count += 1
-        info = self._check(dt)
+        info = self._check(dt, values)
         self._stepping = False
         every = self.case.particles.reorder_every
         if every and self.step_count % every == 0:  # after the step's checks, so a failed step never sees it
             self.reorder()
         return info
+
+    def _run_stages(self, dt: float) -> None:
+        if self.timer is not None:
+            for name, stage in self.stages:
+                self.timer(name, stage, dt, self.device)
+            return
+        for k, (capturable, stages) in enumerate(self.segments):
+            if capturable and self.capture and self._launch_captured(k, stages, dt):
+                continue
+            for _, stage in stages:
+                stage(dt)
+
+    def _graph_key(self, dt: float) -> tuple:
+        """What a captured graph holds besides the arrays allocated once: the step, the frame's gravity, and the
+        arrays that are reallocated when the neighbour list grows."""
+        g = self.frame_gravity(self.time + 0.5 * dt)
+        p = self.pressure
+        return (dt, tuple(g), self.nlist.neighbours.ptr, p.coef.ptr, p.row.ptr, id(p.multigrid))
+
+    def _launch_captured(self, k: int, stages, dt: float) -> bool:
+        """Replay segment k's graph; capture it when it runs with the same arguments twice in a row (a first run
+        is plain: it loads the kernels and sizes the sorts' scratch memory). False: run it plainly."""
+        key = self._graph_key(dt)
+        held = self._graphs.get(k)
+        if held is None or held[0] != key:
+            if self._seen.get(k) != key:
+                self._seen[k] = key
+                return False
+            try:
+                with wp.ScopedCapture(device=self.device) as capture:
+                    for _, stage in stages:
+                        stage(dt)
+            except Exception as error:  # noqa: BLE001 - any capture failure falls back to plain launches
+                self.capture = False
+                self.warnings.append(f"the step could not be captured in a CUDA graph ({error}); it runs as plain "
+                                     "launches (slower, the same results)")
+                return False
+            held = self._graphs[k] = (key, capture.graph)
+        wp.capture_launch(held[1])
+        return True
 
     # -- memory order -------------------------------------------------------------------------------
     def reorder(self) -> None:
@@ -458,10 +551,10 @@ class Solver:
         self._stepping = False
         return True
 
-    def _check(self, dt) -> StepInfo:
-        bad, surface = (int(c) for c in self.counts.numpy())
-        self.max_speed = float(np.sqrt(self.speed2.numpy()[0]))
-        solve = self.pressure.result()
+    def _check(self, dt, values: dict) -> StepInfo:
+        bad, surface = (int(c) for c in values["counts"])
+        self.max_speed = float(np.sqrt(values["speed2"][0]))
+        solve = self.pressure.cg.result_of(values["cg_flags"], values["cg_dots"])
         where = f"step {self.step_count}, t = {self.time:.6g} s"
         if bad:
             raise SimulationError(f"{where}: {bad} particle(s) {self._describe_bad()}", step=self.step_count,
@@ -473,10 +566,10 @@ class Solver:
                 f"{self.case.ppe.max_iterations})", step=self.step_count, time=self.time)
         gauges = ()
         if self.case.gauge:
-            top = self.gauge_top.numpy().astype(float)
+            top = values["gauge_top"].astype(float)
             gauges = tuple(np.where(top > -1e29, top + 0.5 * self.case.spacing - self.still_level, np.nan))
         paddle = self.motion.position(self.time) if self.motion is not None else float("nan")
-        self._kick_bodies(dt)
+        self._kick_bodies(dt, values)
         bodies = tuple((*b.q, *b.velocity, *b.force, b.torque, b.torque_pressure) for b in self.bodies)
         for b, row in zip(self.bodies, bodies):
             if not np.all(np.isfinite(row)):

@@ -99,15 +99,15 @@ def test_cg_reports_non_convergence(device):
     assert not r.converged and r.iterations == 5 and r.residual > 1e-12
 
 
-@pytest.mark.parametrize("count", [1, 7, 1000, 20001])
-@pytest.mark.parametrize("widths", [None, [1], [64, 1], [300, 5, 1], [4096, 64, 1]])
-def test_dot_matches_numpy(device, count, widths):
-    """Every pass layout (the CUDA policy included, run here on any device) gives a.b and a.c."""
-    from mps_warp.cg import Dot
+@pytest.mark.parametrize("count", [1, 7, 1000, 1024, 1025, 20001, 1024**2 + 5])
+def test_dot_matches_numpy(device, count):
+    """One tile, several (two passes), and over DOT_TILE^2 elements (three passes): a.b and a.c."""
+    from mps_warp.cg import Dot, pass_blocks
 
     rng = np.random.default_rng(count)
     a, b, c = (rng.normal(size=count) for _ in range(3))
-    dot = Dot(count, wp.float64, device, widths=widths)
+    dot = Dot(count, wp.float64, device)
+    assert len(pass_blocks(count)) == (1 if count <= 1024 else 2 if count <= 1024**2 else 3)
     out = wp.zeros(5, dtype=wp.float64, device=device)
     A, B, C = (wp.array(v, dtype=wp.float64, device=device) for v in (a, b, c))
     dot(A, B, out, 1)
