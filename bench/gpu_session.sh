@@ -5,6 +5,8 @@
 #   bash bench/gpu_session.sh probe   # the paper-scale wave tank for 30 steps, multigrid and Jacobi
 #   bash bench/gpu_session.sh probe_tol # the same with ppe.tolerance = 1e-4 (multigrid)
 #   bash bench/gpu_session.sh probe_mg  # the paper-scale wave tank for 30 steps, multigrid only
+#   bash bench/gpu_session.sh probe_solve # the same with only the solve captured (the launch policy until 2026-12-16)
+#   bash bench/gpu_session.sh capture_check # the paper rolling box, whole step captured against no capture at all
 #   bash bench/gpu_session.sh probe_re5 # the same with one radius of 5.0 l0
 #   bash bench/gpu_session.sh probe_pair5 # the same with 5.0 l0 for density and gradient, 3.1 l0 for the Laplacian
 #   bash bench/gpu_session.sh probe_g5  # the same with the gradient and divergence at 5.0 l0 (mps.re_gradient), the rest 3.1
@@ -39,6 +41,10 @@ for what in "$@"; do
            done ;;
     probe_mg) timeout 150 python3 bench/bench_step.py --device cuda --case cases/wave_tank.toml --steps 30 --warmup 5 \
                2>&1 | grep '^|' | sed "s/wave_tank/wave_tank (multigrid)/" | tee -a "$OUT/bench_cuda.txt" ;;
+    probe_solve) timeout 150 python3 bench/bench_step.py --device cuda --case cases/wave_tank.toml --steps 30 --warmup 5 \
+               --no-step-capture 2>&1 | grep '^|' | sed "s/wave_tank/wave_tank (multigrid)/" | tee -a "$OUT/bench_cuda.txt" ;;
+    capture_check) timeout 300 python3 bench/capture_check.py --case cases/rolling_box.toml --device cuda --steps 1000 \
+               --every 250 2>&1 | grep -v Warning | tee -a "$OUT/capture_check.txt" ;;
     probe_re5) timeout 150 python3 bench/bench_step.py --device cuda --case cases/wave_tank.toml --steps 30 --warmup 5 \
                --set mps.re_density=5.0 --set mps.re_gradient=5.0 --set mps.re_laplacian=5.0 2>&1 | grep '^|' \
                | sed "s/wave_tank/wave_tank (one radius 5.0 l0)/" | tee -a "$OUT/bench_cuda.txt" ;;
