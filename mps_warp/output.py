@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import datetime
 import json
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
 import h5py
@@ -16,6 +17,7 @@ import numpy as np
 import warp as wp
 
 from . import __version__
+from .errors import SimulationError
 from .solver import Solver, StepInfo
 
 STEP_FIELDS = {
@@ -29,6 +31,11 @@ STEP_FIELDS = {
 }
 
 OUR_FILES = ("results.h5", "frames.pvd", "frames")
+# VTK frames: LZ4-compressed binary XML, written on a worker thread while the run goes on (VTK releases Python's
+# lock while it writes). Measured on the 2-core CPU, the paper's rolling box (240,324 particles, 2026-12-16):
+# zlib 0.28 s per frame, 2.2 MB; a frame every 0.1 s of a 10 s run on one thread would cost about 12 % of a GPU
+# run's 225 s. The main thread keeps the device copy and the results.h5 part (about 25 ms).
+VTK_COMPRESSION = "lz4"
 BODY_FIELDS = {  # bodies/<name>/<field>, one value per step; StepInfo.bodies rows in this order
     "x": ("m", "centre of gravity, x"),
     "y": ("m", "centre of gravity, y"),
@@ -70,6 +77,8 @@ class RunOutput:
         self.pv = pyvista_or_none() if self.vtk else None
         self.folder.mkdir(parents=True, exist_ok=True)
         self.frames: list[tuple[float, str]] = []
+        self._writer = ThreadPoolExecutor(max_workers=1, thread_name_prefix="mps-warp-vtk") if self.vtk else None
+        self._frame_in_flight: tuple[Future, str] | None = None
         self.pending: list[StepInfo] = []
         history = None
         if resume_from is not None:
@@ -91,7 +100,7 @@ class RunOutput:
         if history is not None:
             history.close()
             if self.vtk:
-                self._write_pvd()
+                self._write_pvd(self.frames)
 
     def _write_header(self, device_name: str, history=None) -> None:
         s, case, f = self.solver, self.solver.case, self.h5
@@ -166,6 +175,8 @@ class RunOutput:
         self.pending.append(info)
 
     def flush(self) -> None:
+        """Everything so far on disk (a checkpoint lists only frames that exist)."""
+        self.wait_for_frames()
         self._flush_steps()
         self.h5.flush()
 
@@ -203,17 +214,17 @@ class RunOutput:
         fields = s.state.to_numpy()
         index = len(self.frames)
         name = f"frames/frame_{index:05d}.vtp"
-        if self.vtk:
-            self._write_vtp(self.folder / name, fields)
         self.frames.append((s.time, name))
+        if self.vtk:
+            self.wait_for_frames()  # one frame in flight at most: bounded memory, and its error surfaces here
+            future = self._writer.submit(self._write_frame_files, self.folder / name, fields, list(self.frames))
+            self._frame_in_flight = (future, name)
         fr = self.h5["frames"]
         for key, value in (("time", s.time), ("step", s.step_count)):
             fr[key].resize((index + 1,))
             fr[key][index] = value
         self._write_body_snapshots(index, fields)
         self._flush_steps()
-        if self.vtk:
-            self._write_pvd()
         self.h5.flush()
 
     def _write_body_snapshots(self, index: int, fields: dict) -> None:
@@ -233,6 +244,24 @@ class RunOutput:
             g["pressure"] = fields["p"][near].astype(np.float32)
             g["surface"] = fields["surface"][near].astype(np.int8)
 
+    def _write_frame_files(self, path: Path, fields: dict, frames: list) -> None:
+        """On the writer thread: the frame, then the series that lists it (never a file not yet written)."""
+        self._write_vtp(path, fields)
+        self._write_pvd(frames)
+
+    def wait_for_frames(self) -> None:
+        """Block until the frame being written is on disk; a failure to write it stops the run (SimulationError)."""
+        pending, self._frame_in_flight = self._frame_in_flight, None
+        if pending is None:
+            return
+        future, name = pending
+        try:
+            future.result()
+        except Exception as error:  # noqa: BLE001 - whatever VTK or the disk raised, named in the message
+            raise SimulationError(f"writing the VTK frame {name} failed: {type(error).__name__}: {error}; the "
+                                  "frames before it are in the series (frames.pvd)",
+                                  step=self.solver.step_count, time=self.solver.time) from error
+
     def _write_vtp(self, path: Path, fields: dict) -> None:
         mesh = self.pv.PolyData(fields["x"].astype(np.float32))
         mesh.point_data["pressure"] = fields["p"]
@@ -241,10 +270,10 @@ class RunOutput:
         mesh.point_data["surface"] = fields["surface"].astype(np.int8)
         mesh.point_data["kind"] = fields["kind"].astype(np.int8)
         mesh.point_data["id"] = fields["id"]  # the initial index (particles/ in results.h5): the order changes
-        mesh.save(path, binary=True)
+        mesh.save(path, binary=True, compression=VTK_COMPRESSION)
 
-    def _write_pvd(self) -> None:
-        rows = "\n".join(f'    <DataSet timestep="{t:.9g}" part="0" file="{name}"/>' for t, name in self.frames)
+    def _write_pvd(self, frames: list) -> None:
+        rows = "\n".join(f'    <DataSet timestep="{t:.9g}" part="0" file="{name}"/>' for t, name in frames)
         text = ('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n'
                 f"{rows}\n  </Collection>\n</VTKFile>\n")
         tmp = self.folder / "frames.pvd.tmp"
@@ -263,6 +292,12 @@ class RunOutput:
     def close(self, status: str, message: str = "", summary: dict | None = None) -> None:
         if self.h5 is None:
             return
+        if self._writer is not None:
+            try:
+                self.wait_for_frames()
+            except Exception as error:  # noqa: BLE001 - recorded, and a complete run becomes a failed one
+                status, message = "failed", f"{message}; writing a VTK frame failed: {error}".lstrip("; ")
+            self._writer.shutdown()
         self._flush_steps()
         self.h5.attrs["status"] = status
         self.h5.attrs["message"] = message

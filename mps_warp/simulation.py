@@ -114,6 +114,7 @@ def run_case(case, device=None, out: str | Path | None = None, progress: bool = 
                 bar.update(info.dt)
                 bar.set_postfix_str(f"step {info.step} cg {info.cg_iterations} |v| {info.max_velocity:.3g}",
                                     refresh=False)
+        output.wait_for_frames()  # the last frame on disk before the run counts as done
     except SimulationError as e:
         if bar is not None:
             bar.close()

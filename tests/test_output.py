@@ -78,3 +78,27 @@ def test_failed_run_is_marked_failed_and_keeps_what_was_written(tmp_path, capsys
     with h5py.File(out / "checkpoint.h5") as f:  # the state before the failed step, ready for --restart
         assert f.attrs["step"] == 0 and f.attrs["time"] == 0.0
         np.testing.assert_array_equal(f["state/v"][:], 0.0)
+
+
+def test_a_frame_that_cannot_be_written_fails_the_run(tmp_path, monkeypatch, capsys):
+    """Frames are written on a worker thread: its error still stops the run with a message and exit status, and
+    the frames written before it stay listed in the series."""
+    pytest.importorskip("pyvista")
+    from mps_warp.output import RunOutput
+
+    real = RunOutput._write_vtp
+
+    def fail_third(self, path, fields):
+        if path.name == "frame_00002.vtp":
+            raise OSError("disk full (simulated)")
+        real(self, path, fields)
+
+    monkeypatch.setattr(RunOutput, "_write_vtp", fail_third)
+    code, out = run(tmp_path, RUN)
+    assert code != 0
+    assert "disk full (simulated)" in capsys.readouterr().err
+    with h5py.File(out / "results.h5") as f:
+        assert f.attrs["status"] == "failed" and "disk full" in f.attrs["message"]
+    series = ET.parse(out / "frames.pvd").getroot().find("Collection")
+    assert [d.get("file") for d in series] == ["frames/frame_00000.vtp", "frames/frame_00001.vtp"]
+    assert not (out / "frames" / "frame_00002.vtp").exists()
