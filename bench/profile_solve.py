@@ -66,6 +66,7 @@ def main(argv=None) -> None:
     rows.append(("PPE matvec", us(timed(lambda: P.matvec(cg.p, cg.ap, cg.ap, P.dtype(1.0), P.dtype(0.0)), device,
                                         args.reps))))
     rows.append(("dot product (pair)", us(timed(lambda: cg.dot(cg.r, cg.z, cg.dots, 0, c=cg.r), device, args.reps))))
+    rows.append(("dot product (single)", us(timed(lambda: cg.dot(cg.p, cg.ap, cg.dots, 4), device, args.reps))))
     if mg is not None:
         print("multigrid levels:", mg.describe())
         rows.append(("V-cycle (whole)", us(timed(lambda: mg.apply(cg.r, cg.z), device, args.reps))))
@@ -89,8 +90,9 @@ def main(argv=None) -> None:
     for name, value in rows:
         print(f"| {name} | {value:9.1f} us |")
     if mg is not None:
-        cg_iter = rows[0][1] + 2 * rows[1][1] + rows[2][1]
-        print(f"one multigrid CG iteration is about {cg_iter:.1f} us (matvec + 2 dots + V-cycle, plus 3 small "
+        cg_iter = rows[0][1] + rows[1][1] + rows[2][1] + rows[3][1]
+        print(f"one multigrid CG iteration is about {cg_iter:.1f} us (matvec + a pair and a single dot + V-cycle, "
+              "plus 3 small "
               "kernels)")
 
 
