@@ -109,7 +109,7 @@ def galerkin_particles(
             dy = d - di * ny - cj
             if wp.abs(dx) <= s and wp.abs(dy) <= s:
                 q = stencil_index(dx, dy, s)
-                stencil[c, q] = stencil[c, q] - coef[m, i]
+                stencil[c, q] = stencil[c, q] - stencil.dtype(coef[m, i])
     a = stencil[c, centre]
     if end[c] > start[c] and a > stencil.dtype(0.0):
         active[c] = 1

@@ -61,7 +61,7 @@ def assemble(
                     s += diag.dtype(w)
                     if surface[j] == 0:
                         row[n, i] = j
-                        coef[n, i] = diag.dtype(w)
+                        coef[n, i] = coef.dtype(w)
                         n += 1
         if air == 1:
             s += diag.dtype(wp.max(n0 - total, 0.0))
@@ -116,11 +116,12 @@ def matvec(
     beta: Any,
     z: wp.array(dtype=Any),
 ):
-    """z = alpha A x + beta y, (A x)_i = diag_i x_i - sum_j W_ij x_j over the unknown neighbours of row i."""
+    """z = alpha A x + beta y, (A x)_i = diag_i x_i - sum_j W_ij x_j over the unknown neighbours of row i (the
+    weights may be stored in a narrower type than x: they are float32 values, see mps_warp/pressure.py)."""
     i = wp.tid()
     s = diag[i] * x[i]
     for m in range(row_count[i]):
-        s -= coef[m, i] * x[row[m, i]]
+        s -= x.dtype(coef[m, i]) * x[row[m, i]]
     z[i] = alpha * s + beta * y[i]
 
 

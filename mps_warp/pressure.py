@@ -26,6 +26,10 @@ from .state import ParticleState
 CAPTURE_SOLVE = True
 PRECISIONS = {"float64": wp.float64, "float32": wp.float32}
 SOURCES = {"mixed": pk.SOURCE_MIXED, "density": pk.SOURCE_DENSITY}
+# The stored Laplacian weights W_ij: float32 whatever ppe.precision is. They are computed in float32
+# (kernels/weight.py), so storing them wider kept no more information and cost a third more bytes per matvec entry
+# (int32 index + weight). The matvec widens them exactly, so a float64 solve is the same solve bit for bit.
+COEF_DTYPE = wp.float32
 
 
 # Without the domain bounds (`lower`, `upper`), the multigrid grid covers the particles of the first assembly,
@@ -58,7 +62,7 @@ class PressureSolver:
         self.diag = wp.ones(count, dtype=self.dtype, device=device)
         self.row_count = wp.zeros(count, dtype=wp.int32, device=device)
         self.row = column_array(1, count, wp.int32, device)
-        self.coef = column_array(1, count, self.dtype, device)
+        self.coef = column_array(1, count, COEF_DTYPE, device)
         self.cg = ConjugateGradient(count, self.dtype, device, ppe.tolerance, ppe.max_iterations)
         self.spacing = case.spacing
         self.multigrid: Multigrid | None = None
@@ -91,7 +95,7 @@ class PressureSolver:
         """PPE assembly: Laplacian weights, diagonal and right-hand side at the predicted positions."""
         if self.coef.shape[0] != nlist.capacity:
             self.row = column_array(nlist.capacity, state.count, wp.int32, self.device)
-            self.coef = column_array(nlist.capacity, state.count, self.dtype, self.device)
+            self.coef = column_array(nlist.capacity, state.count, COEF_DTYPE, self.device)
         L = self.lattice
         wp.launch(pk.assemble, dim=state.count, device=self.device,
                   inputs=[state.x, state.kind, state.surface, nlist.neighbours, nlist.count, L.re_laplacian,
