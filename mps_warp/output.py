@@ -32,9 +32,9 @@ STEP_FIELDS = {
 
 OUR_FILES = ("results.h5", "frames.pvd", "frames")
 # VTK frames: LZ4-compressed binary XML, written on a worker thread while the run goes on (VTK releases Python's
-# lock while it writes). Measured on the 2-core CPU, the paper's rolling box (240,324 particles, 2026-12-16):
-# zlib 0.28 s per frame, 2.2 MB; a frame every 0.1 s of a 10 s run on one thread would cost about 12 % of a GPU
-# run's 225 s. The main thread keeps the device copy and the results.h5 part (about 25 ms).
+# lock while it writes). Measured on the 2-core CPU, the paper's rolling box (240,324 particles, 2026-12-16): zlib
+# 0.28 s per frame (2.2 MB), LZ4 0.085 s (5.9 MB); the main thread keeps the device copy and the results.h5 part,
+# 27 ms per frame: 100 frames (one every 0.1 s of the 10 s case) cost it 2.7 s, about 1 % of a GPU run.
 VTK_COMPRESSION = "lz4"
 BODY_FIELDS = {  # bodies/<name>/<field>, one value per step; StepInfo.bodies rows in this order
     "x": ("m", "centre of gravity, x"),
