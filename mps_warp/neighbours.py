@@ -27,6 +27,11 @@ def column_array(capacity: int, count: int, dtype, device) -> wp.array:
 
 
 class NeighbourList:
+    # The list whose hash grid was built last in this process. Warp (1.19) copies a grid's descriptor to the device
+    # from one host-side struct shared by every grid, and a captured graph's copy reads it at replay: a graph that
+    # builds this list's grid is valid only while no other grid was built since (mps_warp/solver.py checks).
+    last_built: "NeighbourList | None" = None
+
     def __init__(self, count: int, radius: float, capacity: int, lower: np.ndarray, upper: np.ndarray, device):
         self.radius = float(radius)
         self.device = device
@@ -56,6 +61,7 @@ class NeighbourList:
         """Hash grid and list, with no host read (capturable): a particle with more neighbours than the capacity
         keeps the first `capacity`, and `most` records how many the fullest one has."""
         self.grid.build(x, self.radius)
+        NeighbourList.last_built = self
         self.most.zero_()
         wp.launch(nk.build_neighbour_list, dim=x.shape[0], device=self.device,
                   inputs=[wp.uint64(self.grid.id), x, self.radius, self.neighbours, self.count, self.most])

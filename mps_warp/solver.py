@@ -28,6 +28,7 @@ run as plain launches.
 from __future__ import annotations
 
 import math
+import sys
 import time as _time
 from dataclasses import dataclass
 
@@ -455,12 +456,18 @@ class Solver:
         arrays that are reallocated when the neighbour list grows."""
         g = self.frame_gravity(self.time + 0.5 * dt)
         p = self.pressure
-        return (dt, tuple(g), self.nlist.neighbours.ptr, p.coef.ptr, p.row.ptr, id(p.multigrid))
+        return (dt, tuple(g), self.nlist.grown, self.nlist.neighbours.ptr, p.coef.ptr, p.row.ptr, id(p.multigrid))
 
     def _launch_captured(self, k: int, stages, dt: float) -> bool:
         """Replay segment k's graph; capture it when it runs with the same arguments twice in a row (a first run
         is plain: it loads the kernels and sizes the sorts' scratch memory). False: run it plainly."""
         key = self._graph_key(dt)
+        builds_grid = any(name == "neighbours" for name, _ in stages)
+        if builds_grid and NeighbourList.last_built is not self.nlist:
+            # another hash grid was built since this one (another solver in the process): Warp's shared grid
+            # descriptor no longer holds ours, so the graphs that build ours must be captured again
+            self._graphs.clear()
+            self._seen.clear()
         held = self._graphs.get(k)
         if held is None or held[0] != key:
             if self._seen.get(k) != key:
@@ -472,11 +479,15 @@ class Solver:
                         stage(dt)
             except Exception as error:  # noqa: BLE001 - any capture failure falls back to plain launches
                 self.capture = False
-                self.warnings.append(f"the step could not be captured in a CUDA graph ({error}); it runs as plain "
-                                     "launches (slower, the same results)")
+                message = (f"the step could not be captured in a CUDA graph ({error}); it runs as plain launches "
+                           "(slower, the same results)")
+                self.warnings.append(message)
+                print(f"mps-warp: warning: {message}", file=sys.stderr)
                 return False
             held = self._graphs[k] = (key, capture.graph)
         wp.capture_launch(held[1])
+        if builds_grid:
+            NeighbourList.last_built = self.nlist
         return True
 
     # -- memory order -------------------------------------------------------------------------------

@@ -44,12 +44,20 @@ def test_outgrown_neighbour_list_retakes_the_step(device):
 
 
 def test_captured_step_matches_plain_launches(cuda_device):
+    """The two solvers take turns, 4 steps each: the plain one's hash grid build in between makes the captured one
+    capture again (Warp shares one grid descriptor, mps_warp/neighbours.py), and it still matches bit for bit."""
     case = load_case(ROLLING, COARSE)
     captured = Solver(case, cuda_device)
     plain = Solver(case, cuda_device)
     plain.capture = False
     assert captured.capture
-    _assert_same(_run(captured, 12), _run(plain, 12))
+    a, b = ({}, []), ({}, [])
+    for _ in range(3):
+        fields, rows = _run(captured, 4)
+        a = (fields, a[1] + rows)
+        fields, rows = _run(plain, 4)
+        b = (fields, b[1] + rows)
+    _assert_same(a, b)
     assert not captured.warnings
     # a graph per run of capturable stages: neighbours .. pressure_solve, and corrector .. gauges
     assert sorted(captured._graphs) == [k for k, (capturable, _) in enumerate(captured.segments) if capturable]
