@@ -211,12 +211,13 @@ class RunOutput:
 
     def write_frame(self) -> None:
         s = self.solver
-        fields = s.state.to_numpy()
+        self.wait_for_frames()  # one frame in flight at most: bounded memory, and its error surfaces here
+        # copies: on the CPU device to_numpy() views the solver's arrays, which the next steps overwrite
+        fields = {name: np.array(value, copy=True) for name, value in s.state.to_numpy().items()}
         index = len(self.frames)
         name = f"frames/frame_{index:05d}.vtp"
         self.frames.append((s.time, name))
         if self.vtk:
-            self.wait_for_frames()  # one frame in flight at most: bounded memory, and its error surfaces here
             future = self._writer.submit(self._write_frame_files, self.folder / name, fields, list(self.frames))
             self._frame_in_flight = (future, name)
         fr = self.h5["frames"]
@@ -258,9 +259,24 @@ class RunOutput:
         try:
             future.result()
         except Exception as error:  # noqa: BLE001 - whatever VTK or the disk raised, named in the message
+            self._forget_last_frame()
             raise SimulationError(f"writing the VTK frame {name} failed: {type(error).__name__}: {error}; the "
                                   "frames before it are in the series (frames.pvd)",
                                   step=self.solver.step_count, time=self.solver.time) from error
+
+    def _forget_last_frame(self) -> None:
+        """Take the frame that could not be written out of the list and of results.h5 (frames/, the bodies'
+        snapshots), so that nothing - a checkpoint, a restart's series - refers to it."""
+        self.frames.pop()
+        index = len(self.frames)
+        if self.h5 is None:
+            return
+        for key in ("time", "step"):
+            self.h5["frames"][key].resize((index,))
+        for b in self.solver.bodies:
+            snapshots = self.h5[f"bodies/{b.name}/frames"]
+            if f"{index:05d}" in snapshots:
+                del snapshots[f"{index:05d}"]
 
     def _write_vtp(self, path: Path, fields: dict) -> None:
         mesh = self.pv.PolyData(fields["x"].astype(np.float32))

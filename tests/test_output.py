@@ -99,6 +99,33 @@ def test_a_frame_that_cannot_be_written_fails_the_run(tmp_path, monkeypatch, cap
     assert "disk full (simulated)" in capsys.readouterr().err
     with h5py.File(out / "results.h5") as f:
         assert f.attrs["status"] == "failed" and "disk full" in f.attrs["message"]
+        assert list(f["frames/step"][:]) == [0, 10]  # the failed frame is not listed
     series = ET.parse(out / "frames.pvd").getroot().find("Collection")
     assert [d.get("file") for d in series] == ["frames/frame_00000.vtp", "frames/frame_00001.vtp"]
     assert not (out / "frames" / "frame_00002.vtp").exists()
+    with h5py.File(out / "checkpoint.h5") as f:  # a restart would list only the frames on disk
+        assert [name for _, name in json.loads(f["history"].attrs["frames"])] == [d.get("file") for d in series]
+
+
+def test_frames_hold_the_state_of_their_time(tmp_path, monkeypatch):
+    """The writer thread gets copies: a slow writer still writes each frame's own positions (on the CPU the
+    solver's arrays are what to_numpy views)."""
+    pv = pytest.importorskip("pyvista")
+    import time as _time
+    from mps_warp.output import RunOutput
+
+    real = RunOutput._write_vtp
+
+    def slow(self, path, fields):
+        _time.sleep(0.3)
+        real(self, path, fields)
+
+    monkeypatch.setattr(RunOutput, "_write_vtp", slow)
+    code, out = run(tmp_path, RUN, "--set", "output.frame_interval=0.005")
+    assert code == 0
+    with h5py.File(out / "results.h5") as f:
+        initial, final = f["particles/initial_position"][:], f["final/x"][:]
+    first, last = pv.read(out / "frames" / "frame_00000.vtp"), pv.read(out / "frames" / "frame_00004.vtp")
+    np.testing.assert_array_equal(first.points, initial)  # written while the run went on, yet the state at t = 0
+    np.testing.assert_array_equal(last.points, final)
+    assert not np.array_equal(initial, final)
