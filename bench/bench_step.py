@@ -15,6 +15,8 @@ from __future__ import annotations
 import argparse
 import datetime
 import math
+import shutil
+import tempfile
 import time
 
 import warp as wp
@@ -49,8 +51,10 @@ GROUPS = {  # stage -> column of the table
     "density": "density+surface", "surface": "density+surface",
     "pressure_assembly": "PPE assembly", "divergence": "PPE assembly",
     "pressure_solve": "CG",
+    "bodies": "body", "body_forces": "body",
 }
 COLUMNS = ["neighbours", "density+surface", "PPE assembly", "CG", "rest"]
+EXTRA = ["body", "output"]  # columns added on 2026-12-16, at the end of the table's rows
 # Memory-bandwidth floor (bench/NOTES.md): streaming-read bandwidth assumed for an H100 (HBM3).
 BANDWIDTH = {"H100": 3.0e12, "H200": 4.3e12}
 NEIGHBOUR_PASSES = 8  # list build + density, surface, divergence, viscosity, assembly, gradient (and one spare)
@@ -93,10 +97,41 @@ def measure(case, device, steps: int, warmup: int):
     s.timer = StageTimer()
     for _ in range(steps):
         s.step()
-    split = {c: 0.0 for c in COLUMNS}
+    split = {c: 0.0 for c in COLUMNS + EXTRA}
     for name, seconds in s.timer.seconds.items():
         split[GROUPS.get(name, "rest")] += seconds / steps
+    s.timer = None
+    split["output"] = output_per_step(s, case)
     return s, total, split, iterations / steps
+
+
+def output_per_step(s, case, frames: int = 3) -> float:
+    """Seconds per step the run's output costs the stepping thread at the case's frame rate: a frame (device copy,
+    results.h5, body snapshots; VTK, where pyvista is installed, goes to a worker thread) spread over the steps
+    between frames, plus a step's row of results.h5."""
+    from mps_warp.output import RunOutput, pyvista_or_none
+
+    folder = tempfile.mkdtemp(prefix="bench_output_")
+    try:
+        if case.output.vtk and pyvista_or_none() is None:
+            case.output.vtk = False
+        out = RunOutput(folder, s, str(s.device))
+        frame = float("inf")
+        rows = 0.0
+        for _ in range(frames):
+            info = s.step()
+            t0 = time.perf_counter()
+            out.record_step(info)  # kept in memory, written with the next frame
+            rows = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            out.write_frame()
+            frame = min(frame, time.perf_counter() - t0)
+            out.wait_for_frames()  # outside the timing: in a run the writer has the steps between frames
+        out.close("complete")
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+    steps_per_frame = max(1.0, case.output.frame_interval / case.time.dt)
+    return frame / steps_per_frame + rows
 
 
 def main(argv=None):
@@ -132,7 +167,8 @@ def main(argv=None):
         ratio = "n/a" if floor is None else f"{total * 1e3 / floor:.1f}"
         row = (f"| {datetime.date.today()} | {name} | warp {wp.config.version} | {label} | {count:,} | {args.steps} | "
                f"{total * 1e3:.3f} | " + " | ".join(f"{split[c] * 1e3:.3f}" for c in COLUMNS) +
-               f" | {its:.1f} | {count / total:,.0f} | {ratio} |")
+               f" | {its:.1f} | {count / total:,.0f} | {ratio} | " +
+               " | ".join(f"{split[c] * 1e3:.3f}" for c in EXTRA) + " |")
         print(row, flush=True)
         rows.append(row)
     if args.table:

@@ -51,22 +51,35 @@ class Dot:
         # two dot products): zeros past the partial sums, so the next pass's tiles may run over them.
         self.strides = [-(-b // tile) * tile for b in self.blocks[:-1]]
         self.scratch = [wp.zeros(2 * s, dtype=dtype, device=device) for s in self.strides]
+        self._recorded: dict[tuple, list] = {}
 
     def __call__(self, a: wp.array, b: wp.array, out: wp.array, slot: int, c: wp.array | None = None) -> None:
-        """out[slot] = a.b and, if c is given, out[slot + 1] = a.c."""
+        """out[slot] = a.b and, if c is given, out[slot + 1] = a.c. Launch policy: the passes are recorded once per
+        argument set and replayed (a recorded launch skips Warp's per-call argument handling: 112 against 61 us per
+        dot product on the CPU at 2,000 unknowns before they were, warp 1.20.1)."""
+        key = tuple((v.ptr, v.shape[0]) if v is not None else None for v in (a, b, c, out)) + (slot,)
+        commands = self._recorded.get(key)
+        if commands is None:
+            commands = self._recorded[key] = self._record(a, b, out, slot, c)
+        for command in commands:
+            command.launch()
+
+    def _record(self, a, b, out, slot: int, c) -> list:
         pairs = 1 if c is None else 2
         last = len(self.blocks) - 1
         dst, offset, stride = (out, slot, 1) if last == 0 else (self.scratch[0], 0, self.strides[0])
         if c is None:
-            wp.launch_tiled(lk.dot_tiles, dim=[self.blocks[0]], inputs=[a, b, dst, offset], block_dim=DOT_BLOCK,
-                            device=self.device)
+            commands = [wp.launch_tiled(lk.dot_tiles, dim=[self.blocks[0]], inputs=[a, b, dst, offset],
+                                        block_dim=DOT_BLOCK, device=self.device, record_cmd=True)]
         else:
-            wp.launch_tiled(lk.dot_tiles_pair, dim=[self.blocks[0]], inputs=[a, b, c, dst, offset, stride],
-                            block_dim=DOT_BLOCK, device=self.device)
+            commands = [wp.launch_tiled(lk.dot_tiles_pair, dim=[self.blocks[0]], inputs=[a, b, c, dst, offset, stride],
+                                        block_dim=DOT_BLOCK, device=self.device, record_cmd=True)]
         for k in range(1, len(self.blocks)):
             dst, offset, stride = (out, slot, 1) if k == last else (self.scratch[k], 0, self.strides[k])
-            wp.launch_tiled(lk.sum_tiles, dim=[pairs, self.blocks[k]], block_dim=DOT_BLOCK, device=self.device,
-                            inputs=[self.scratch[k - 1], self.strides[k - 1], dst, offset, stride])
+            commands.append(wp.launch_tiled(lk.sum_tiles, dim=[pairs, self.blocks[k]], block_dim=DOT_BLOCK,
+                                            device=self.device, record_cmd=True,
+                                            inputs=[self.scratch[k - 1], self.strides[k - 1], dst, offset, stride]))
+        return commands
 
 
 @dataclass
