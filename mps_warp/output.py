@@ -212,8 +212,7 @@ class RunOutput:
     def write_frame(self) -> None:
         s = self.solver
         self.wait_for_frames()  # one frame in flight at most: bounded memory, and its error surfaces here
-        # copies: on the CPU device to_numpy() views the solver's arrays, which the next steps overwrite
-        fields = {name: np.array(value, copy=True) for name, value in s.state.to_numpy().items()}
+        fields = s.state.to_numpy()  # copies, which the writer thread may hold while the run goes on
         index = len(self.frames)
         name = f"frames/frame_{index:05d}.vtp"
         self.frames.append((s.time, name))

@@ -115,8 +115,8 @@ class PressureSolver:
         nodes, so no host synchronisation) and replayed; it is captured again when an array it uses is
         reallocated. On the CPU the same calls run directly. Inside a capture of the whole step (solver.py) the
         calls are simply recorded into it."""
-        capture = CAPTURE_SOLVE and self.device.is_cuda and not self.device.is_capturing
-        if capture and wp.is_conditional_graph_supported():
+        capturable = CAPTURE_SOLVE and self.device.is_cuda and not self.device.is_capturing
+        if capturable and wp.is_conditional_graph_supported():
             key = tuple(a.ptr for a in (state.kind, state.surface, state.p, state.parent, state.x, self.coef, self.row))
             if self._graph is None or self._graph_key != key:
                 with wp.ScopedCapture(device=self.device) as capture:

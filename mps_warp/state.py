@@ -53,5 +53,6 @@ class ParticleState:
         return self.x.device
 
     def to_numpy(self) -> dict[str, np.ndarray]:
-        """Host copies of every field (a synchronising copy)."""
-        return {name: getattr(self, name).numpy() for name in FIELDS}
+        """Host copies of every field (a synchronising copy). Copies on the CPU device too, where `numpy()` is a view
+        of the solver's memory that the next steps overwrite (the VTK writer thread holds them a while)."""
+        return {name: getattr(self, name).numpy().copy() for name in FIELDS}
