@@ -8,7 +8,7 @@ couples cell c = i ny + j to cell (i + dx, j + dy). Every sum is a gather in a f
 in sorted order, children of a cell in a fixed order), so the result does not depend on thread scheduling.
 """
 
-from typing import Any
+from typing import Any, NamedTuple
 
 import warp as wp
 
@@ -72,103 +72,6 @@ def cell_ranges(keys: wp.array(dtype=wp.int32), n: int, cells: int, start: wp.ar
             end[c] = k + 1
 
 
-@wp.kernel
-def galerkin_particles(
-    order: wp.array(dtype=wp.int32),
-    start: wp.array(dtype=wp.int32),
-    end: wp.array(dtype=wp.int32),
-    cell_of: wp.array(dtype=wp.int32),
-    row: wp.array2d(dtype=wp.int32),
-    row_count: wp.array(dtype=wp.int32),
-    coef: wp.array2d(dtype=Any),
-    diag: wp.array(dtype=Any),
-    ny: int,
-    s: int,
-    omega: Any,
-    stencil: wp.array2d(dtype=Any),
-    wd: wp.array(dtype=Any),
-    active: wp.array(dtype=wp.int32),
-):
-    """Level 1 = R A P: cell c sums the rows of its particles. A coupling to a cell beyond the stencil (only
-    for positions clamped into the grid) is dropped on both sides, which keeps the operator symmetric and
-    diagonally dominant. Empty cells become identity rows (active = 0). wd = omega / diagonal."""
-    c = wp.tid()
-    width = stencil.shape[1]
-    for m in range(width):
-        stencil[c, m] = stencil.dtype(0.0)
-    ci = c / ny
-    cj = c - ci * ny
-    centre = stencil_index(0, 0, s)
-    for k in range(start[c], end[c]):
-        i = order[k]
-        stencil[c, centre] = stencil[c, centre] + diag[i]
-        for m in range(row_count[i]):
-            d = cell_of[row[m, i]]
-            di = d / ny
-            dx = di - ci
-            dy = d - di * ny - cj
-            if wp.abs(dx) <= s and wp.abs(dy) <= s:
-                q = stencil_index(dx, dy, s)
-                stencil[c, q] = stencil[c, q] - stencil.dtype(coef[m, i])
-    a = stencil[c, centre]
-    if end[c] > start[c] and a > stencil.dtype(0.0):
-        active[c] = 1
-        wd[c] = omega / a
-    else:
-        active[c] = 0
-        stencil[c, centre] = stencil.dtype(1.0)
-        wd[c] = omega
-
-
-@wp.kernel
-def galerkin_cells(
-    fine: wp.array2d(dtype=Any),
-    fine_active: wp.array(dtype=wp.int32),
-    nxf: int,
-    nyf: int,
-    sf: int,
-    ny: int,
-    s: int,
-    omega: Any,
-    stencil: wp.array2d(dtype=Any),
-    wd: wp.array(dtype=Any),
-    active: wp.array(dtype=wp.int32),
-):
-    """Level k + 1 = R A_k P over 2 x 2 children; children visited in a fixed order."""
-    c = wp.tid()
-    width = stencil.shape[1]
-    for m in range(width):
-        stencil[c, m] = stencil.dtype(0.0)
-    ci = c / ny
-    cj = c - ci * ny
-    any_active = int(0)
-    for u in range(2):
-        for v in range(2):
-            fi = 2 * ci + u
-            fj = 2 * cj + v
-            if fi < nxf and fj < nyf:
-                f = fi * nyf + fj
-                if fine_active[f] == 1:
-                    any_active = 1
-                    for dx in range(-sf, sf + 1):
-                        for dy in range(-sf, sf + 1):
-                            a = fine[f, stencil_index(dx, dy, sf)]
-                            if a != fine.dtype(0.0):
-                                q = stencil_index((fi + dx) / 2 - ci, (fj + dy) / 2 - cj, s)
-                                stencil[c, q] = stencil[c, q] + a
-    centre = stencil_index(0, 0, s)
-    a = stencil[c, centre]
-    if any_active == 1 and a > stencil.dtype(0.0):
-        active[c] = 1
-        wd[c] = omega / a
-    else:
-        active[c] = 0
-        for m in range(width):
-            stencil[c, m] = stencil.dtype(0.0)
-        stencil[c, centre] = stencil.dtype(1.0)
-        wd[c] = omega
-
-
 # -- V-cycle -------------------------------------------------------------------------------------------
 # Down: one damped-Jacobi sweep from zero (z = omega D^-1 r), its residual t = r - A z, restricted. Up:
 # z += c P e (the coarse correction e, scaled by c), its residual t = r - A z, and z += omega D^-1 t.
@@ -218,94 +121,218 @@ def prolong_particles(cell_of: wp.array(dtype=wp.int32), e: wp.array(dtype=Any),
         z[i] = z[i] + scale * e[c]
 
 
-@wp.func
-def cell_residual_of_jacobi(stencil: wp.array2d(dtype=Any), active: wp.array(dtype=wp.int32), ny: int, s: int,
-                            f: int, r: wp.array(dtype=Any), wd: wp.array(dtype=Any), omega: Any):
-    """(r - A z)_f with z = omega D^-1 r on a cell level (empty cells are identity rows)."""
-    if active[f] == 0:
-        return r[f] - omega * r[f]
-    fi = f / ny
-    fj = f - fi * ny
-    acc = r[f]
-    for dx in range(-s, s + 1):
-        base = (fi + dx) * ny + fj
-        for dy in range(-s, s + 1):
-            a = stencil[f, stencil_index(dx, dy, s)]
-            if a != stencil.dtype(0.0):
-                g = base + dy
-                acc -= a * wd[g] * r[g]
-    return acc
+def _named(func, name: str):
+    func.__name__ = func.__qualname__ = name
+    return func
 
 
-@wp.kernel
-def down_cells(
-    stencil: wp.array2d(dtype=Any),
-    active: wp.array(dtype=wp.int32),
-    wd: wp.array(dtype=Any),
-    nxf: int,
-    nyf: int,
-    s: int,
-    omega: Any,
-    r: wp.array(dtype=Any),
-    ny: int,
-    rc: wp.array(dtype=Any),
-):
-    """rc = R (r - A z), z = omega D^-1 r: coarse cell c sums the residuals of its active children."""
-    c = wp.tid()
-    ci = c / ny
-    cj = c - ci * ny
-    acc = rc.dtype(0.0)
-    for u in range(2):
-        for v in range(2):
-            fi = 2 * ci + u
-            fj = 2 * cj + v
-            if fi < nxf and fj < nyf:
-                f = fi * nyf + fj
-                if active[f] == 1:
-                    acc += cell_residual_of_jacobi(stencil, active, nyf, s, f, r, wd, omega)
-    rc[c] = acc
+class LevelKernels(NamedTuple):
+    down_cells: wp.Kernel
+    up_cells: wp.Kernel
+    galerkin_particles: wp.Kernel
+    galerkin_cells: wp.Kernel
 
 
-@wp.func
-def smoothed_cell(g: int, active: wp.array(dtype=wp.int32), r: wp.array(dtype=Any), wd: wp.array(dtype=Any),
-                  nyf: int, e: wp.array(dtype=Any), ny: int, scale: Any):
-    """omega r_g / diag_g + scale e[parent of g] (no correction on empty cells)."""
-    zg = wd[g] * r[g]
-    if active[g] == 1:
+def level_kernels(S: int) -> LevelKernels:
+    """The V-cycle and setup kernels of cell levels of stencil half-width S (a compile-time constant).
+
+    The stencil loops unroll and every load is unconditional: neighbour indices are clamped into the grid, where
+    the Galerkin stencil's coefficients toward cells off the grid are zero, so those terms add exact zeros; an
+    empty cell's row is the identity (centre 1, omega / diag = omega), so the sums need no branch on it either.
+    A thread's loads can then all be in flight at once. Before 2026-12-16 the loops ran to a run-time half-width and
+    skipped zero coefficients, and a small level cost 9-12 us on the H100 whatever its size (7 x 2 of them per
+    cycle), latency-bound by one load round trip per stencil entry (bench/NOTES.md). The values are the same:
+    only exact zeros are added.
+    """
+
+    def residual_of_jacobi(stencil: wp.array2d(dtype=Any), wd: wp.array(dtype=Any), r: wp.array(dtype=Any), nx: int,
+                           ny: int, f: int, omega: Any):
+        """(r - A z)_f with z = omega D^-1 r on a cell level."""
+        fi = f / ny
+        fj = f - fi * ny
+        acc = r[f]
+        for dx in range(wp.static(-S), wp.static(S + 1)):
+            base = wp.clamp(fi + dx, 0, nx - 1) * ny
+            for dy in range(wp.static(-S), wp.static(S + 1)):
+                g = base + wp.clamp(fj + dy, 0, ny - 1)
+                acc -= stencil[f, stencil_index(dx, dy, S)] * wd[g] * r[g]
+        return acc
+
+    residual_of_jacobi = wp.func(_named(residual_of_jacobi, f"residual_of_jacobi_s{S}"))
+
+    def down_cells(
+        stencil: wp.array2d(dtype=Any),
+        active: wp.array(dtype=wp.int32),
+        wd: wp.array(dtype=Any),
+        nxf: int,
+        nyf: int,
+        omega: Any,
+        r: wp.array(dtype=Any),
+        ny: int,
+        rc: wp.array(dtype=Any),
+    ):
+        """rc = R (r - A z), z = omega D^-1 r: coarse cell c sums the residuals of its active children."""
+        c = wp.tid()
+        ci = c / ny
+        cj = c - ci * ny
+        acc = rc.dtype(0.0)
+        for u in range(2):
+            for v in range(2):
+                fi = 2 * ci + u
+                fj = 2 * cj + v
+                f = wp.min(fi, nxf - 1) * nyf + wp.min(fj, nyf - 1)
+                residual = residual_of_jacobi(stencil, wd, r, nxf, nyf, f, omega)
+                keep = int(fi < nxf) * int(fj < nyf) * active[f]
+                acc += wp.where(keep == 1, residual, rc.dtype(0.0))
+        rc[c] = acc
+
+    def smoothed_cell(g: int, active: wp.array(dtype=wp.int32), r: wp.array(dtype=Any), wd: wp.array(dtype=Any),
+                      nyf: int, e: wp.array(dtype=Any), ny: int, scale: Any):
+        """omega r_g / diag_g + scale e[parent of g] (no correction on empty cells)."""
         gi = g / nyf
-        zg += scale * e[(gi / 2) * ny + (g - gi * nyf) / 2]
-    return zg
+        zg = wd[g] * r[g]
+        zg += wp.where(active[g] == 1, scale, r.dtype(0.0)) * e[(gi / 2) * ny + (g - gi * nyf) / 2]
+        return zg
 
+    smoothed_cell = wp.func(_named(smoothed_cell, f"smoothed_cell_s{S}"))
 
-@wp.kernel
-def up_cells(
-    stencil: wp.array2d(dtype=Any),
-    active: wp.array(dtype=wp.int32),
-    wd: wp.array(dtype=Any),
-    nyf: int,
-    s: int,
-    e: wp.array(dtype=Any),
-    ny: int,
-    scale: Any,
-    r: wp.array(dtype=Any),
-    z: wp.array(dtype=Any),
-):
-    """z = y + omega D^-1 (r - A y), y = omega D^-1 r + scale P e (wd = omega / diag), on a cell level."""
-    f = wp.tid()
-    yf = smoothed_cell(f, active, r, wd, nyf, e, ny, scale)
-    acc = r[f]
-    if active[f] == 0:
-        acc -= yf
-    else:
+    def up_cells(
+        stencil: wp.array2d(dtype=Any),
+        active: wp.array(dtype=wp.int32),
+        wd: wp.array(dtype=Any),
+        nxf: int,
+        nyf: int,
+        e: wp.array(dtype=Any),
+        ny: int,
+        scale: Any,
+        r: wp.array(dtype=Any),
+        z: wp.array(dtype=Any),
+    ):
+        """z = y + omega D^-1 (r - A y), y = omega D^-1 r + scale P e (wd = omega / diag), on a cell level."""
+        f = wp.tid()
         fi = f / nyf
         fj = f - fi * nyf
-        for dx in range(-s, s + 1):
-            base = (fi + dx) * nyf + fj
-            for dy in range(-s, s + 1):
-                a = stencil[f, stencil_index(dx, dy, s)]
-                if a != stencil.dtype(0.0):
-                    acc -= a * smoothed_cell(base + dy, active, r, wd, nyf, e, ny, scale)
-    z[f] = yf + wd[f] * acc
+        acc = r[f]
+        for dx in range(wp.static(-S), wp.static(S + 1)):
+            base = wp.clamp(fi + dx, 0, nxf - 1) * nyf
+            for dy in range(wp.static(-S), wp.static(S + 1)):
+                g = base + wp.clamp(fj + dy, 0, nyf - 1)
+                acc -= stencil[f, stencil_index(dx, dy, S)] * smoothed_cell(g, active, r, wd, nyf, e, ny, scale)
+        z[f] = smoothed_cell(f, active, r, wd, nyf, e, ny, scale) + wd[f] * acc
+
+    W = (2 * S + 1) ** 2
+    SC = (S + 1) // 2  # the half-width of the next coarser level
+    WC = (2 * SC + 1) ** 2
+
+    def galerkin_particles(
+        order: wp.array(dtype=wp.int32),
+        start: wp.array(dtype=wp.int32),
+        end: wp.array(dtype=wp.int32),
+        cell_of: wp.array(dtype=wp.int32),
+        row: wp.array2d(dtype=wp.int32),
+        row_count: wp.array(dtype=wp.int32),
+        coef: wp.array2d(dtype=Any),
+        diag: wp.array(dtype=Any),
+        ny: int,
+        omega: Any,
+        stencil: wp.array2d(dtype=Any),
+        wd: wp.array(dtype=Any),
+        active: wp.array(dtype=wp.int32),
+    ):
+        """Level 1 (half-width S) = R A P: cell c sums the rows of its particles, in a local array (a global
+        read-modify-write per neighbour before 2026-12-16). A coupling to a cell beyond the stencil (only for
+        positions clamped into the grid) is dropped on both sides, which keeps the operator symmetric and
+        diagonally dominant. Empty cells become identity rows (active = 0). wd = omega / diagonal."""
+        c = wp.tid()
+        ci = c / ny
+        cj = c - ci * ny
+        centre = stencil_index(0, 0, S)
+        acc = wp.vector(stencil.dtype(0.0), length=wp.static(W))
+        for k in range(start[c], end[c]):
+            i = order[k]
+            acc[centre] = acc[centre] + diag[i]
+            for m in range(row_count[i]):
+                d = cell_of[row[m, i]]
+                di = d / ny
+                dx = di - ci
+                dy = d - di * ny - cj
+                if wp.abs(dx) <= S and wp.abs(dy) <= S:
+                    q = stencil_index(dx, dy, S)
+                    acc[q] = acc[q] - stencil.dtype(coef[m, i])
+        for q in range(wp.static(W)):
+            stencil[c, q] = acc[q]
+        a = acc[centre]
+        if end[c] > start[c] and a > stencil.dtype(0.0):
+            active[c] = 1
+            wd[c] = omega / a
+        else:
+            active[c] = 0
+            stencil[c, centre] = stencil.dtype(1.0)
+            wd[c] = omega
+
+    def galerkin_cells(
+        fine: wp.array2d(dtype=Any),
+        fine_active: wp.array(dtype=wp.int32),
+        nxf: int,
+        nyf: int,
+        ny: int,
+        omega: Any,
+        stencil: wp.array2d(dtype=Any),
+        wd: wp.array(dtype=Any),
+        active: wp.array(dtype=wp.int32),
+    ):
+        """The next level (half-width SC) = R A_k P over the 2 x 2 children of a level of half-width S; children
+        visited in a fixed order, their stencils loaded unconditionally (clamped, zeroed off the grid or on empty
+        children) and summed in a local array."""
+        c = wp.tid()
+        ci = c / ny
+        cj = c - ci * ny
+        acc = wp.vector(stencil.dtype(0.0), length=wp.static(WC))
+        any_active = int(0)
+        for u in range(2):
+            for v in range(2):
+                fi = 2 * ci + u
+                fj = 2 * cj + v
+                f = wp.min(fi, nxf - 1) * nyf + wp.min(fj, nyf - 1)
+                keep = int(fi < nxf) * int(fj < nyf) * fine_active[f]
+                any_active = wp.max(any_active, keep)
+                for dx in range(wp.static(-S), wp.static(S + 1)):
+                    for dy in range(wp.static(-S), wp.static(S + 1)):
+                        a = wp.where(keep == 1, fine[f, stencil_index(dx, dy, S)], fine.dtype(0.0))
+                        if a != fine.dtype(0.0):
+                            q = stencil_index((fi + dx) / 2 - ci, (fj + dy) / 2 - cj, SC)
+                            acc[q] = acc[q] + a
+        centre = stencil_index(0, 0, SC)
+        a = acc[centre]
+        if any_active == 1 and a > stencil.dtype(0.0):
+            active[c] = 1
+            wd[c] = omega / a
+            for q in range(wp.static(WC)):
+                stencil[c, q] = acc[q]
+        else:
+            active[c] = 0
+            for q in range(wp.static(WC)):
+                stencil[c, q] = stencil.dtype(0.0)
+            stencil[c, centre] = stencil.dtype(1.0)
+            wd[c] = omega
+
+    return LevelKernels(*(wp.kernel(_named(f, f"{f.__name__}_s{S}"))
+                          for f in (down_cells, up_cells, galerkin_particles, galerkin_cells)))
+
+
+_LEVEL_KERNELS: dict[int, LevelKernels] = {}
+
+
+def level_kernels_for(s: int) -> LevelKernels:
+    """The kernels of half-width s, built once (s = 1 and 2, the shipped levels, at import: a half-width built
+    later adds kernels to this module, which Warp then compiles again)."""
+    if s not in _LEVEL_KERNELS:
+        _LEVEL_KERNELS[s] = level_kernels(s)
+    return _LEVEL_KERNELS[s]
+
+
+for _s in (1, 2):
+    level_kernels_for(_s)
 
 
 # -- the coarsest level: an exact solve through a dense inverse (setup once per step, a dense matvec per cycle) --

@@ -88,7 +88,7 @@ class Multigrid:
             self.levels.append(self._level(nx, ny, s))
             if nx * ny <= coarsest_cells or (nx == 1 and ny == 1):
                 break
-            nx, ny, s = (nx + 1) // 2, (ny + 1) // 2, (s + 1) // 2
+            nx, ny, s = (nx + 1) // 2, (ny + 1) // 2, (s + 1) // 2  # s as kernels/multigrid.py's level_kernels
         cells = self.levels[0].cells
         n = self.levels[-1].cells  # the coarsest grid: solved exactly through a dense inverse
         self.factor, self.inverse, self.work = (wp.zeros((n, n), dtype=dtype, device=self.device) for _ in range(3))
@@ -126,14 +126,14 @@ class Multigrid:
         self.start.zero_()
         self.end.zero_()
         wp.launch(mk.cell_ranges, dim=n, device=d, inputs=[self.keys, n, L1.cells, self.start, self.end])
-        wp.launch(mk.galerkin_particles, dim=L1.cells, device=d,
+        wp.launch(mk.level_kernels_for(L1.s).galerkin_particles, dim=L1.cells, device=d,
                   inputs=[self.order, self.start, self.end, self.cell_of, operator.row, operator.row_count,
-                          operator.coef, operator.diag, L1.ny, L1.s, self.omega, L1.stencil, L1.wd, L1.active])
+                          operator.coef, operator.diag, L1.ny, self.omega, L1.stencil, L1.wd, L1.active])
         wp.launch(mk.weighted_inverse, dim=n, device=d, inputs=[operator.diag, self.omega, self.wd])
         for fine, coarse in zip(self.levels, self.levels[1:]):
-            wp.launch(mk.galerkin_cells, dim=coarse.cells, device=d,
-                      inputs=[fine.stencil, fine.active, fine.nx, fine.ny, fine.s, coarse.ny, coarse.s, self.omega,
-                              coarse.stencil, coarse.wd, coarse.active])
+            wp.launch(mk.level_kernels_for(fine.s).galerkin_cells, dim=coarse.cells, device=d,
+                      inputs=[fine.stencil, fine.active, fine.nx, fine.ny, coarse.ny, self.omega, coarse.stencil,
+                              coarse.wd, coarse.active])
         C = self.levels[-1]
         wp.launch(mk.coarsest_factor, dim=1, device=d, inputs=[C.stencil, C.active, C.nx, C.ny, C.s, self.factor])
         wp.launch(mk.coarsest_inverse, dim=C.cells, device=d, inputs=[self.factor, self.inverse, self.work])
@@ -164,13 +164,15 @@ class Multigrid:
         launch(pk.matvec, n, [A.row, A.row_count, A.coef, A.diag, z, r, -one, one, self.t])  # t = r - A z
         launch(mk.restrict_particles, L1.cells, [self.order, self.start, self.end, self.t, L1.r])
         for fine, coarse in zip(levels, levels[1:]):
-            launch(mk.down_cells, coarse.cells, [fine.stencil, fine.active, fine.wd, fine.nx, fine.ny, fine.s, w,
-                                                 fine.r, coarse.ny, coarse.r])
+            down_cells = mk.level_kernels_for(fine.s).down_cells
+            launch(down_cells, coarse.cells, [fine.stencil, fine.active, fine.wd, fine.nx, fine.ny, w, fine.r,
+                                              coarse.ny, coarse.r])
         C = levels[-1]
         launch(mk.coarsest_apply, C.cells, [self.inverse, C.r, C.z])
         for fine, coarse in reversed(list(zip(levels, levels[1:]))):
-            launch(mk.up_cells, fine.cells, [fine.stencil, fine.active, fine.wd, fine.ny, fine.s, coarse.z, coarse.ny,
-                                             c, fine.r, fine.z])
+            up_cells = mk.level_kernels_for(fine.s).up_cells
+            launch(up_cells, fine.cells, [fine.stencil, fine.active, fine.wd, fine.nx, fine.ny, coarse.z, coarse.ny,
+                                          c, fine.r, fine.z])
         launch(mk.prolong_particles, n, [self.cell_of, L1.z, c, z])
         launch(pk.matvec, n, [A.row, A.row_count, A.coef, A.diag, z, r, -one, one, self.t])
         launch(mk.add_scaled, n, [self.wd, self.t, z])

@@ -142,6 +142,54 @@ def test_coarsest_grid_is_solved_exactly(device):
     np.testing.assert_allclose(A @ C.z.numpy(), r, atol=1e-9 * np.abs(r).max())
 
 
+def vcycle_reference(mg, A, r: np.ndarray) -> np.ndarray:
+    """z = M r written out in numpy from the setup's arrays (mps_warp/multigrid.py's docstring): a damped-Jacobi
+    sweep from zero, the residual restricted to the cells (active children only on the cell levels), the coarse
+    cycle scaled by `correction` and prolonged (not onto empty cells), a second sweep; the coarsest grid solved
+    with its active couplings, identity rows on empty cells."""
+    c, levels = float(mg.correction), mg.levels
+
+    def prolongation(fine, coarse):
+        fi, fj = np.divmod(np.arange(fine.cells), fine.ny)
+        return sp.csr_matrix((np.ones(fine.cells), (np.arange(fine.cells), fi // 2 * coarse.ny + fj // 2)),
+                             shape=(fine.cells, coarse.cells))
+
+    def cycle(k, rk):
+        L = levels[k]
+        live = L.active.numpy() == 1
+        M = stencil_matrix(L)
+        if k == len(levels) - 1:
+            M[:, ~live] = 0.0
+            M[~live, ~live] = 1.0
+            return np.linalg.solve(M, rk)
+        wd = L.wd.numpy()
+        P = prolongation(L, levels[k + 1])
+        y = wd * rk
+        e = cycle(k + 1, P.T @ ((rk - M @ y) * live))
+        y = y + c * live * (P @ e)
+        return y + wd * (rk - M @ y)
+
+    wd, cell = mg.wd.numpy(), mg.cell_of.numpy()
+    idx = np.flatnonzero(cell >= 0)
+    P1 = sp.csr_matrix((np.ones(len(idx)), (idx, cell[idx])), shape=(len(cell), levels[0].cells))
+    z = wd * r
+    z = z + c * (P1 @ cycle(0, P1.T @ (r - A @ z)))
+    return z + wd * (r - A @ z)
+
+
+@pytest.mark.parametrize("text", [SMALL, DEEP], ids=["small", "deep"])
+def test_vcycle_matches_its_formula(device, text):
+    """The V-cycle's kernels (cell levels with clamped, unconditional loads) against the cycle written in numpy."""
+    s = assembled(text, device)
+    mg = multigrid_for(s)
+    A = ppe_matrix(s.pressure)
+    r = np.random.default_rng(2).normal(size=s.state.count)
+    expected = vcycle_reference(mg, A, r)
+    got = apply(mg, r, device)
+    error = np.abs(got - expected).max() / np.abs(expected).max()
+    assert error < 1e-11, error
+
+
 def solve(s, preconditioner, tolerance=1e-8):
     P = s.pressure
     cg = ConjugateGradient(s.state.count, P.dtype, s.device, tolerance, 5000)
