@@ -176,7 +176,6 @@ def check_true_residual(dots: wp.array(dtype=Any), flags: wp.array(dtype=wp.int3
     go = int(0)
     if dots[RR] > tol2 * dots[BB] and flags[ITERATIONS] < maxiter:
         go = 1
-    dots[RZ] = dots[RZ_NEW]
     flags[OUTER] = go
     flags[INNER] = go
 

@@ -116,16 +116,24 @@ class ConjugateGradient:
         self._launch(lk.zero_if_flagged, [self.flags, x])
 
     def _restart_and_iterate(self) -> None:
+        """r = b - A x and its norm; only if that is still above tolerance, the preconditioned restart and the
+        inner loop. (Until 2026-12-16 the restart was preconditioned before the check, so every solve ended with a
+        V-cycle it did not use: about 0.2 ms of a 6 ms paper-tank step on the H100.)"""
         A, b, x = self._operator, self._b, self._x
         A.matvec(x, b, self.r, alpha=-self._one, beta=self._one)  # r = b - A x
+        self.dot(self.r, self.r, self.dots, lk.RR)
+        self._launch(lk.check_true_residual, [self.dots, self.flags, self._tol2, self.max_iterations], dim=1)
+        wp.capture_if(self.flags[lk.INNER : lk.INNER + 1], self._restart)
+        wp.capture_while(self.flags[lk.INNER : lk.INNER + 1], self._iterate)
+
+    def _restart(self) -> None:
+        """p = z = M r and r.z, from the recomputed residual."""
         if self._m is None:
-            self._launch(lk.jacobi_restart, [self.r, A.diag, self.z, self.p])
+            self._launch(lk.jacobi_restart, [self.r, self._operator.diag, self.z, self.p])
         else:
             self._m.apply(self.r, self.z)
             self._launch(lk.copy, [self.z, self.p])
-        self.dot(self.r, self.z, self.dots, lk.RZ_NEW, c=self.r)  # r.z and r.r
-        self._launch(lk.check_true_residual, [self.dots, self.flags, self._tol2, self.max_iterations], dim=1)
-        wp.capture_while(self.flags[lk.INNER : lk.INNER + 1], self._iterate)
+        self.dot(self.r, self.z, self.dots, lk.RZ)
 
     def _iterate(self) -> None:
         A = self._operator

@@ -8,6 +8,7 @@ import warp as wp
 
 from mps_warp.cg import ConjugateGradient
 from mps_warp.kernels import pressure as pk
+from mps_warp.kernels.multigrid import inverse_diagonal as pk_jacobi
 
 
 class CSROperator:
@@ -87,6 +88,37 @@ def test_cg_warm_start_and_zero_rhs(device):
     cg.solve(op, wp.zeros(A.shape[0], dtype=wp.float64, device=device), x)
     r = cg.result()
     assert r.converged and np.abs(x.numpy()).max() == 0.0
+
+
+class CountingJacobi:
+    """z = D^-1 r through the generic preconditioner path, counting its applications (the CPU runs the loops in
+    Python, so the count is exact there; on CUDA the solve may be captured, so only the CPU counts)."""
+
+    def __init__(self, diag):
+        self.diag, self.applications = diag, 0
+
+    def apply(self, r, z):
+        self.applications += 1
+        wp.launch(pk_jacobi, r.shape[0], inputs=[r, self.diag, z], device=r.device)
+
+
+def test_preconditioner_applied_once_per_iteration_and_never_after_convergence():
+    """One application per iteration plus one per restart that goes on iterating: none for the last check of the
+    true residual (before 2026-12-16 that check came after an application it did not use), none at all for a
+    warm start that has already converged."""
+    A = laplacian_2d(16)
+    b = np.random.default_rng(3).normal(size=A.shape[0])
+    op = CSROperator(A, "cpu", wp.float64)
+    cg = ConjugateGradient(A.shape[0], wp.float64, "cpu", 1e-8, 1000)
+    x = wp.zeros(A.shape[0], dtype=wp.float64, device="cpu")
+    m = CountingJacobi(op.diag)
+    cg.solve(op, wp.array(b, dtype=wp.float64, device="cpu"), x, m)
+    r = cg.result()
+    assert r.converged and r.iterations > 5
+    assert m.applications == r.iterations + 1, (m.applications, r.iterations)
+    m.applications = 0
+    cg.solve(op, wp.array(b, dtype=wp.float64, device="cpu"), x, m)  # from the converged solution
+    assert cg.result().iterations == 0 and m.applications == 0
 
 
 def test_cg_reports_non_convergence(device):
