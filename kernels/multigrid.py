@@ -129,6 +129,7 @@ def _named(func, name: str):
 class LevelKernels(NamedTuple):
     down_cells: wp.Kernel
     up_cells: wp.Kernel
+    tail_cycle: wp.Kernel
     galerkin_particles: wp.Kernel
     galerkin_cells: wp.Kernel
 
@@ -145,82 +146,119 @@ def level_kernels(S: int) -> LevelKernels:
     only exact zeros are added.
     """
 
-    def residual_of_jacobi(stencil: wp.array2d(dtype=Any), wd: wp.array(dtype=Any), r: wp.array(dtype=Any), nx: int,
-                           ny: int, f: int, omega: Any):
+    W = (2 * S + 1) ** 2
+
+    # The cell functions address a level inside flat buffers: its stencil rows from `so` (W entries a row), its
+    # cells' other arrays from `o` (mps_warp/multigrid.py keeps every cell level in one set of buffers, so that
+    # one launch can run the small levels: `tail_cycle`).
+    def residual_of_jacobi(stencil: wp.array(dtype=Any), so: int, wd: wp.array(dtype=Any), r: wp.array(dtype=Any),
+                           o: int, nx: int, ny: int, f: int, omega: Any):
         """(r - A z)_f with z = omega D^-1 r on a cell level."""
         fi = f / ny
         fj = f - fi * ny
-        acc = r[f]
+        acc = r[o + f]
         for dx in range(wp.static(-S), wp.static(S + 1)):
-            base = wp.clamp(fi + dx, 0, nx - 1) * ny
+            base = o + wp.clamp(fi + dx, 0, nx - 1) * ny
             for dy in range(wp.static(-S), wp.static(S + 1)):
                 g = base + wp.clamp(fj + dy, 0, ny - 1)
-                acc -= stencil[f, stencil_index(dx, dy, S)] * wd[g] * r[g]
+                acc -= stencil[so + f * W + stencil_index(dx, dy, S)] * wd[g] * r[g]
         return acc
 
     residual_of_jacobi = wp.func(_named(residual_of_jacobi, f"residual_of_jacobi_s{S}"))
 
-    def down_cells(
-        stencil: wp.array2d(dtype=Any),
-        active: wp.array(dtype=wp.int32),
-        wd: wp.array(dtype=Any),
-        nxf: int,
-        nyf: int,
-        omega: Any,
-        r: wp.array(dtype=Any),
-        ny: int,
-        rc: wp.array(dtype=Any),
-    ):
-        """rc = R (r - A z), z = omega D^-1 r: coarse cell c sums the residuals of its active children."""
-        c = wp.tid()
+    def down_cell(c: int, stencil: wp.array(dtype=Any), so: int, active: wp.array(dtype=wp.int32),
+                  wd: wp.array(dtype=Any), r: wp.array(dtype=Any), o: int, nxf: int, nyf: int, omega: Any, ny: int):
+        """(R (r - A z))_c, z = omega D^-1 r: coarse cell c sums the residuals of its active children."""
         ci = c / ny
         cj = c - ci * ny
-        acc = rc.dtype(0.0)
+        acc = r.dtype(0.0)
         for u in range(2):
             for v in range(2):
                 fi = 2 * ci + u
                 fj = 2 * cj + v
                 f = wp.min(fi, nxf - 1) * nyf + wp.min(fj, nyf - 1)
-                residual = residual_of_jacobi(stencil, wd, r, nxf, nyf, f, omega)
-                keep = int(fi < nxf) * int(fj < nyf) * active[f]
-                acc += wp.where(keep == 1, residual, rc.dtype(0.0))
-        rc[c] = acc
+                residual = residual_of_jacobi(stencil, so, wd, r, o, nxf, nyf, f, omega)
+                keep = int(fi < nxf) * int(fj < nyf) * active[o + f]
+                acc += wp.where(keep == 1, residual, r.dtype(0.0))
+        return acc
+
+    down_cell = wp.func(_named(down_cell, f"down_cell_s{S}"))
 
     def smoothed_cell(g: int, active: wp.array(dtype=wp.int32), r: wp.array(dtype=Any), wd: wp.array(dtype=Any),
-                      nyf: int, e: wp.array(dtype=Any), ny: int, scale: Any):
+                      o: int, nyf: int, e: wp.array(dtype=Any), oe: int, ny: int, scale: Any):
         """omega r_g / diag_g + scale e[parent of g] (no correction on empty cells)."""
         gi = g / nyf
-        zg = wd[g] * r[g]
-        zg += wp.where(active[g] == 1, scale, r.dtype(0.0)) * e[(gi / 2) * ny + (g - gi * nyf) / 2]
+        zg = wd[o + g] * r[o + g]
+        zg += wp.where(active[o + g] == 1, scale, r.dtype(0.0)) * e[oe + (gi / 2) * ny + (g - gi * nyf) / 2]
         return zg
 
     smoothed_cell = wp.func(_named(smoothed_cell, f"smoothed_cell_s{S}"))
 
-    def up_cells(
-        stencil: wp.array2d(dtype=Any),
-        active: wp.array(dtype=wp.int32),
-        wd: wp.array(dtype=Any),
-        nxf: int,
-        nyf: int,
-        e: wp.array(dtype=Any),
-        ny: int,
-        scale: Any,
-        r: wp.array(dtype=Any),
-        z: wp.array(dtype=Any),
-    ):
-        """z = y + omega D^-1 (r - A y), y = omega D^-1 r + scale P e (wd = omega / diag), on a cell level."""
-        f = wp.tid()
+    def up_cell(f: int, stencil: wp.array(dtype=Any), so: int, active: wp.array(dtype=wp.int32),
+                wd: wp.array(dtype=Any), r: wp.array(dtype=Any), o: int, nxf: int, nyf: int, e: wp.array(dtype=Any),
+                oe: int, ny: int, scale: Any):
+        """z_f = y + omega D^-1 (r - A y), y = omega D^-1 r + scale P e (wd = omega / diag), on a cell level."""
         fi = f / nyf
         fj = f - fi * nyf
-        acc = r[f]
+        acc = r[o + f]
         for dx in range(wp.static(-S), wp.static(S + 1)):
             base = wp.clamp(fi + dx, 0, nxf - 1) * nyf
             for dy in range(wp.static(-S), wp.static(S + 1)):
                 g = base + wp.clamp(fj + dy, 0, nyf - 1)
-                acc -= stencil[f, stencil_index(dx, dy, S)] * smoothed_cell(g, active, r, wd, nyf, e, ny, scale)
-        z[f] = smoothed_cell(f, active, r, wd, nyf, e, ny, scale) + wd[f] * acc
+                acc -= stencil[so + f * W + stencil_index(dx, dy, S)] * smoothed_cell(g, active, r, wd, o, nyf, e, oe,
+                                                                                      ny, scale)
+        return smoothed_cell(f, active, r, wd, o, nyf, e, oe, ny, scale) + wd[o + f] * acc
 
-    W = (2 * S + 1) ** 2
+    up_cell = wp.func(_named(up_cell, f"up_cell_s{S}"))
+
+    def down_cells(stencil: wp.array(dtype=Any), active: wp.array(dtype=wp.int32), wd: wp.array(dtype=Any), nxf: int,
+                   nyf: int, omega: Any, r: wp.array(dtype=Any), ny: int, rc: wp.array(dtype=Any)):
+        """rc = R (r - A z), z = omega D^-1 r, one coarse cell per thread (stencil: the fine level's, flat)."""
+        c = wp.tid()
+        rc[c] = down_cell(c, stencil, 0, active, wd, r, 0, nxf, nyf, omega, ny)
+
+    def up_cells(stencil: wp.array(dtype=Any), active: wp.array(dtype=wp.int32), wd: wp.array(dtype=Any), nxf: int,
+                 nyf: int, e: wp.array(dtype=Any), ny: int, scale: Any, r: wp.array(dtype=Any),
+                 z: wp.array(dtype=Any)):
+        """z = y + omega D^-1 (r - A y), y = omega D^-1 r + scale P e, one cell per thread."""
+        f = wp.tid()
+        z[f] = up_cell(f, stencil, 0, active, wd, r, 0, nxf, nyf, e, 0, ny, scale)
+
+    def tail_cycle(stencil: wp.array(dtype=Any), active: wp.array(dtype=wp.int32), wd: wp.array(dtype=Any),
+                   r: wp.array(dtype=Any), z: wp.array(dtype=Any), meta: wp.array2d(dtype=wp.int32), first: int,
+                   last: int, inverse: wp.array2d(dtype=Any), omega: Any, scale: Any):
+        """One block: the V-cycle from cell level `first` (its r restricted already) down to the coarsest
+        (`last`, solved through its dense inverse) and back up to z of level `first`, every level of half-width S.
+        meta[k] = (nx, ny, cell offset, stencil offset) of level k in the flat buffers. The block's threads share
+        each level's cells; a block-wide reduction (wp.tile_sum, which synchronises the block) separates the levels.
+        The same functions as down_cells / up_cells / coarsest_apply, in the same order: the same values."""
+        _block, lane = wp.tid()
+        threads = wp.block_dim()
+        for k in range(first, last):
+            nxd = meta[k, 0]
+            nyd = meta[k, 1]
+            nyc = meta[k + 1, 1]
+            offset = meta[k + 1, 2]
+            for c in range(lane, meta[k + 1, 0] * nyc, threads):
+                r[offset + c] = down_cell(c, stencil, meta[k, 3], active, wd, r, meta[k, 2], nxd, nyd, omega, nyc)
+            wp.tile_sum(wp.tile(lane))  # the block's barrier
+        n = meta[last, 0] * meta[last, 1]
+        oc = meta[last, 2]
+        for i in range(lane, n, threads):
+            acc = z.dtype(0.0)
+            for j in range(n):
+                acc += inverse[i, j] * r[oc + j]
+            z[oc + i] = acc
+        wp.tile_sum(wp.tile(lane))
+        for m in range(last - first):
+            k = last - 1 - m
+            nxu = meta[k, 0]
+            nyu = meta[k, 1]
+            for f in range(lane, nxu * nyu, threads):
+                z[meta[k, 2] + f] = up_cell(f, stencil, meta[k, 3], active, wd, r, meta[k, 2], nxu, nyu, z,
+                                            meta[k + 1, 2], meta[k + 1, 1], scale)
+            wp.tile_sum(wp.tile(lane))
+
     SC = (S + 1) // 2  # the half-width of the next coarser level
     WC = (2 * SC + 1) ** 2
 
@@ -317,7 +355,7 @@ def level_kernels(S: int) -> LevelKernels:
             wd[c] = omega
 
     return LevelKernels(*(wp.kernel(_named(f, f"{f.__name__}_s{S}"))
-                          for f in (down_cells, up_cells, galerkin_particles, galerkin_cells)))
+                          for f in (down_cells, up_cells, tail_cycle, galerkin_particles, galerkin_cells)))
 
 
 _LEVEL_KERNELS: dict[int, LevelKernels] = {}

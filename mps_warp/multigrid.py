@@ -18,6 +18,10 @@ M = S (2 I - A S) + (I - S A) P (c B) P^T (I - A S) with S = omega D^-1 and B th
 positive definite because omega < 2 / lambda_max(D^-1 A) (the PPE matrix is diagonally dominant, so
 lambda_max <= 2) and B is positive semi-definite. CG needs exactly that: a fixed SPD operator.
 
+Launch policy: a cell level's down and up passes are one launch each, one thread per cell; the small levels (at
+most TAIL_CELLS cells, below) run together in one launch of one block, the coarsest solve included; the cycle's
+launches are recorded once and replayed. All cell levels live in one set of buffers for that.
+
 Allocation: everything is allocated at construction (sizes from the domain bounds and the spacing), so
 `apply` allocates nothing and can be captured in a CUDA graph inside `wp.capture_while`. `setup` (once per
 step, after the PPE assembly) sorts the unknowns by cell with the stable `wp.utils.radix_sort_pairs` and
@@ -36,6 +40,14 @@ from .kernels import multigrid as mk
 from .kernels import pressure as pk
 
 
+# Launch policy of the V-cycle's small levels: the levels of at most TAIL_CELLS cells (of half-width 1) run in one
+# launch of one block of TAIL_BLOCK threads (kernels/multigrid.py `tail_cycle`). Measured before (H100, paper tank,
+# 2026-12-16): each of those levels cost 3.4-6.4 us a launch in a graph however few its cells, 31.6 us a cycle for
+# the 44 x 13 grid and below (7 launches).
+TAIL_CELLS = 1024
+TAIL_BLOCK = 256
+
+
 class Jacobi:
     """z = D^-1 r. ConjugateGradient fuses this into its own kernels when given no preconditioner; the object
     is the same operator through the generic `apply` path."""
@@ -52,7 +64,10 @@ class Level:
     nx: int
     ny: int
     s: int  # stencil half-width
-    stencil: wp.array  # (cells, (2 s + 1)^2)
+    offset: int  # of its cells in the cell buffers
+    stencil_offset: int  # of its stencil in the flat stencil buffer
+    stencil: wp.array  # (cells, (2 s + 1)^2), a view of the flat stencil buffer
+    flat: wp.array  # the same stencil, flat (the V-cycle kernels' view)
     wd: wp.array  # omega / stencil centre (the smoother; centre 1 on empty cells)
     active: wp.array  # 1 where the cell holds unknowns
     r: wp.array
@@ -69,8 +84,9 @@ def grid_shape(lower, upper, h: float) -> tuple[int, int]:
 
 class Multigrid:
     def __init__(self, count: int, dtype, device, lower, upper, spacing: float, radius: float, cell: float = 2.0,
-                 omega: float = 0.9, correction: float = 1.8, coarsest_cells: int = 32):
-        """count unknowns (particles), `radius` the Laplacian support [m] (stencil reach of level 1)."""
+                 omega: float = 0.9, correction: float = 1.8, coarsest_cells: int = 32, tail_cells: int = TAIL_CELLS):
+        """count unknowns (particles), `radius` the Laplacian support [m] (stencil reach of level 1); the levels of
+        at most `tail_cells` cells (and half-width 1) run in one launch (0: one launch per level)."""
         if not 0.0 < omega < 1.0:
             raise ValueError(f"omega must lie in (0, 1) for a positive V-cycle, got {omega}")
         self.count = count
@@ -83,12 +99,14 @@ class Multigrid:
         self.correction = dtype(correction)
         nx, ny = grid_shape(self.lower, self.upper, self.h)
         s = max(1, int(math.ceil(radius / self.h - 1e-9)))
-        self.levels: list[Level] = []
+        shapes = []
         while True:
-            self.levels.append(self._level(nx, ny, s))
+            shapes.append((nx, ny, s))
             if nx * ny <= coarsest_cells or (nx == 1 and ny == 1):
                 break
             nx, ny, s = (nx + 1) // 2, (ny + 1) // 2, (s + 1) // 2  # s as kernels/multigrid.py's level_kernels
+        self.levels = self._allocate_levels(shapes)
+        self.tail = self._tail_start(tail_cells)
         cells = self.levels[0].cells
         n = self.levels[-1].cells  # the coarsest grid: solved exactly through a dense inverse
         self.factor, self.inverse, self.work = (wp.zeros((n, n), dtype=dtype, device=self.device) for _ in range(3))
@@ -104,11 +122,38 @@ class Multigrid:
         self._commands = None
         self._commands_key = None
 
-    def _level(self, nx: int, ny: int, s: int) -> Level:
-        n, w, d = nx * ny, (2 * s + 1) ** 2, self.device
-        z = lambda: wp.zeros(n, dtype=self.dtype, device=d)  # noqa: E731
-        return Level(nx, ny, s, wp.zeros((n, w), dtype=self.dtype, device=d), wp.ones(n, dtype=self.dtype, device=d),
-                     wp.zeros(n, dtype=wp.int32, device=d), z(), z())
+    def _allocate_levels(self, shapes) -> list[Level]:
+        """Every cell level's arrays as views of one set of buffers (a stencil buffer, and wd, active, r, z), so
+        that one kernel can run several levels (kernels/multigrid.py `tail_cycle`)."""
+        d, dt = self.device, self.dtype
+        cells = [nx * ny for nx, ny, _ in shapes]
+        widths = [(2 * s + 1) ** 2 for _, _, s in shapes]
+        offsets = np.concatenate([[0], np.cumsum(cells)]).astype(int)
+        stencil_offsets = np.concatenate([[0], np.cumsum(np.multiply(cells, widths))]).astype(int)
+        self.cell_stencil = wp.zeros(int(stencil_offsets[-1]), dtype=dt, device=d)
+        self.cell_wd = wp.ones(int(offsets[-1]), dtype=dt, device=d)
+        self.cell_active = wp.zeros(int(offsets[-1]), dtype=wp.int32, device=d)
+        self.cell_r = wp.zeros(int(offsets[-1]), dtype=dt, device=d)
+        self.cell_z = wp.zeros(int(offsets[-1]), dtype=dt, device=d)
+        levels = []
+        for (nx, ny, s), n, w, o, so in zip(shapes, cells, widths, offsets, stencil_offsets):
+            o, so = int(o), int(so)
+            flat = self.cell_stencil[so : so + n * w]
+            levels.append(Level(nx, ny, s, o, so, flat.reshape((n, w)), flat, self.cell_wd[o : o + n],
+                                self.cell_active[o : o + n], self.cell_r[o : o + n], self.cell_z[o : o + n]))
+        return levels
+
+    def _tail_start(self, tail_cells: int) -> int | None:
+        """The first level of the tail run in one launch: all levels from it down have half-width 1 and at most
+        `tail_cells` cells, and there are at least two of them. None: no tail."""
+        k = len(self.levels)
+        while k > 0 and self.levels[k - 1].s == 1 and self.levels[k - 1].cells <= tail_cells:
+            k -= 1
+        if len(self.levels) - k < 2:
+            return None
+        self.tail_meta = wp.array([[L.nx, L.ny, L.offset, L.stencil_offset] for L in self.levels], dtype=wp.int32,
+                                  device=self.device)
+        return k
 
     def describe(self) -> str:
         return " > ".join(f"{L.nx}x{L.ny}(s={L.s})" for L in self.levels)
@@ -163,15 +208,23 @@ class Multigrid:
         launch(mk.scale_by, n, [self.wd, r, z])
         launch(pk.matvec, n, [A.row, A.row_count, A.coef, A.diag, z, r, -one, one, self.t])  # t = r - A z
         launch(mk.restrict_particles, L1.cells, [self.order, self.start, self.end, self.t, L1.r])
-        for fine, coarse in zip(levels, levels[1:]):
+        last = len(levels) - 1
+        tail = last if self.tail is None else self.tail  # the levels from `tail` down: one launch (or the coarsest)
+        for fine, coarse in zip(levels[:tail], levels[1 : tail + 1]):
             down_cells = mk.level_kernels_for(fine.s).down_cells
-            launch(down_cells, coarse.cells, [fine.stencil, fine.active, fine.wd, fine.nx, fine.ny, w, fine.r,
+            launch(down_cells, coarse.cells, [fine.flat, fine.active, fine.wd, fine.nx, fine.ny, w, fine.r,
                                               coarse.ny, coarse.r])
-        C = levels[-1]
-        launch(mk.coarsest_apply, C.cells, [self.inverse, C.r, C.z])
-        for fine, coarse in reversed(list(zip(levels, levels[1:]))):
+        if self.tail is None:
+            C = levels[-1]
+            launch(mk.coarsest_apply, C.cells, [self.inverse, C.r, C.z])
+        else:
+            out.append(wp.launch_tiled(mk.level_kernels_for(1).tail_cycle, dim=[1], block_dim=TAIL_BLOCK, device=d,
+                                       record_cmd=True,
+                                       inputs=[self.cell_stencil, self.cell_active, self.cell_wd, self.cell_r,
+                                               self.cell_z, self.tail_meta, tail, last, self.inverse, w, c]))
+        for fine, coarse in reversed(list(zip(levels[:tail], levels[1 : tail + 1]))):
             up_cells = mk.level_kernels_for(fine.s).up_cells
-            launch(up_cells, fine.cells, [fine.stencil, fine.active, fine.wd, fine.nx, fine.ny, coarse.z, coarse.ny,
+            launch(up_cells, fine.cells, [fine.flat, fine.active, fine.wd, fine.nx, fine.ny, coarse.z, coarse.ny,
                                           c, fine.r, fine.z])
         launch(mk.prolong_particles, n, [self.cell_of, L1.z, c, z])
         launch(pk.matvec, n, [A.row, A.row_count, A.coef, A.diag, z, r, -one, one, self.t])

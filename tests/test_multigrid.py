@@ -190,6 +190,24 @@ def test_vcycle_matches_its_formula(device, text):
     assert error < 1e-11, error
 
 
+def test_small_levels_in_one_launch_match_one_launch_per_level(device):
+    """The V-cycle's tail (the levels of at most TAIL_CELLS cells in one block, kernels/multigrid.py `tail_cycle`)
+    against the same cycle launched level by level: the same functions in the same order, so bit for bit on the
+    CPU; on CUDA a missing barrier between levels would read half-updated levels (the DEEP tail's first level, 558
+    cells, takes the block's 256 threads three rounds)."""
+    s = assembled(DEEP, device)
+    fused, split = multigrid_for(s), multigrid_for(s, tail_cells=0)
+    assert fused.tail == 1 and split.tail is None and fused.levels[1].cells > 256
+    r = np.random.default_rng(4).normal(size=s.state.count)
+    a, b = apply(fused, r, device), apply(split, r, device)
+    if wp.get_device(device).is_cpu:
+        np.testing.assert_array_equal(a, b)
+    else:
+        assert np.abs(a - b).max() <= 1e-13 * np.abs(b).max()
+    for _ in range(3):  # and repeats give the same again
+        np.testing.assert_array_equal(apply(fused, r, device), a)
+
+
 def solve(s, preconditioner, tolerance=1e-8):
     P = s.pressure
     cg = ConjugateGradient(s.state.count, P.dtype, s.device, tolerance, 5000)
