@@ -5,7 +5,8 @@
 
 Runs the case for --steps steps (so the PPE is a real one), then times each piece on its own. On CUDA the PPE
 assembly with the multigrid setup (launched, not captured) is also split into its GPU activities (wp.timing_begin):
-the launched wall time minus their sum is the host's share (launches, the sort's temporary memory). On CUDA a piece is
+the launched wall time minus their sum is the host's share (launches, the sort's temporary memory); so is a whole step
+(launched plainly, the 30 largest activities). On CUDA a piece is
 captured `--reps` times into one graph and the graph replayed, so a row is the piece's GPU time inside a graph
 (what the captured solve pays), launch gaps included; on the CPU it is the piece launched `--reps` times.
 """
@@ -87,6 +88,25 @@ def main(argv=None) -> None:
             for name, ms in sorted(activities.items(), key=lambda item: -item[1]):
                 rows.append((f"  setup on the GPU: {name}", 1e3 * ms))
             rows.append(("  setup on the GPU, all activities", 1e3 * sum(activities.values())))
+    if device.is_cuda:  # the whole step's GPU activities, launched plainly (a graph's kernels are not timed)
+        import mps_warp.pressure
+        solver.capture, mps_warp.pressure.CAPTURE_SOLVE = False, False
+        solver.step()
+        wp.synchronize_device(device)
+        wp.timing_begin(cuda_filter=wp.TIMING_ALL)
+        steps = 3
+        for _ in range(steps):
+            solver.step()
+        activities: dict[str, list] = {}
+        for r in wp.timing_end():
+            entry = activities.setdefault(r.name, [0.0, 0])
+            entry[0] += r.elapsed / steps
+            entry[1] += 1
+        total = sum(ms for ms, _ in activities.values())
+        for name, (ms, n) in sorted(activities.items(), key=lambda item: -item[1][0])[:30]:
+            rows.append((f"  step on the GPU: {name} ({n / steps:.0f} a step)", 1e3 * ms))
+        rows.append((f"  step on the GPU, all {sum(n for _, n in activities.values()) / steps:.0f} activities a step",
+                     1e3 * total))
     for name, value in rows:
         print(f"| {name} | {value:9.1f} us |")
     if mg is not None:
