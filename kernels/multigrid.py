@@ -162,7 +162,7 @@ def level_kernels(S: int) -> LevelKernels:
             base = o + wp.clamp(fi + dx, 0, nx - 1) * ny
             for dy in range(wp.static(-S), wp.static(S + 1)):
                 g = base + wp.clamp(fj + dy, 0, ny - 1)
-                acc -= stencil[so + f * W + stencil_index(dx, dy, S)] * wd[g] * r[g]
+                acc -= r.dtype(stencil[so + f * W + stencil_index(dx, dy, S)]) * wd[g] * r[g]
         return acc
 
     residual_of_jacobi = wp.func(_named(residual_of_jacobi, f"residual_of_jacobi_s{S}"))
@@ -206,8 +206,8 @@ def level_kernels(S: int) -> LevelKernels:
             base = wp.clamp(fi + dx, 0, nxf - 1) * nyf
             for dy in range(wp.static(-S), wp.static(S + 1)):
                 g = base + wp.clamp(fj + dy, 0, nyf - 1)
-                acc -= stencil[so + f * W + stencil_index(dx, dy, S)] * smoothed_cell(g, active, r, wd, o, nyf, e, oe,
-                                                                                      ny, scale)
+                a = r.dtype(stencil[so + f * W + stencil_index(dx, dy, S)])
+                acc -= a * smoothed_cell(g, active, r, wd, o, nyf, e, oe, ny, scale)
         return smoothed_cell(f, active, r, wd, o, nyf, e, oe, ny, scale) + wd[o + f] * acc
 
     up_cell = wp.func(_named(up_cell, f"up_cell_s{S}"))
@@ -311,15 +311,15 @@ def level_kernels(S: int) -> LevelKernels:
         Empty cells become identity rows (active = 0). wd = omega / diagonal."""
         c = wp.tid()
         centre = stencil_index(0, 0, S)
-        acc = wp.vector(stencil.dtype(0.0), length=wp.static(W))
+        acc = wp.vector(rows.dtype(0.0), length=wp.static(W))
         for k in range(start[c], end[c]):
             i = order[k]
             for q in range(wp.static(W)):
                 acc[q] = acc[q] + rows[i, q]
         for q in range(wp.static(W)):
-            stencil[c, q] = acc[q]
-        a = acc[centre]
-        if end[c] > start[c] and a > stencil.dtype(0.0):
+            stencil[c, q] = stencil.dtype(acc[q])
+        a = wd.dtype(stencil[c, centre])
+        if end[c] > start[c] and a > wd.dtype(0.0):
             active[c] = 1
             wd[c] = omega / a
         else:
@@ -344,7 +344,7 @@ def level_kernels(S: int) -> LevelKernels:
         c = wp.tid()
         ci = c / ny
         cj = c - ci * ny
-        acc = wp.vector(stencil.dtype(0.0), length=wp.static(WC))
+        acc = wp.vector(wd.dtype(0.0), length=wp.static(WC))
         any_active = int(0)
         for u in range(2):
             for v in range(2):
@@ -355,17 +355,17 @@ def level_kernels(S: int) -> LevelKernels:
                 any_active = wp.max(any_active, keep)
                 for dx in range(wp.static(-S), wp.static(S + 1)):
                     for dy in range(wp.static(-S), wp.static(S + 1)):
-                        a = wp.where(keep == 1, fine[f, stencil_index(dx, dy, S)], fine.dtype(0.0))
-                        if a != fine.dtype(0.0):
+                        a = wp.where(keep == 1, wd.dtype(fine[f, stencil_index(dx, dy, S)]), wd.dtype(0.0))
+                        if a != wd.dtype(0.0):
                             q = stencil_index((fi + dx) / 2 - ci, (fj + dy) / 2 - cj, SC)
                             acc[q] = acc[q] + a
         centre = stencil_index(0, 0, SC)
-        a = acc[centre]
-        if any_active == 1 and a > stencil.dtype(0.0):
+        a = wd.dtype(stencil.dtype(acc[centre]))
+        if any_active == 1 and a > wd.dtype(0.0):
             active[c] = 1
             wd[c] = omega / a
             for q in range(wp.static(WC)):
-                stencil[c, q] = acc[q]
+                stencil[c, q] = stencil.dtype(acc[q])
         else:
             active[c] = 0
             for q in range(wp.static(WC)):
@@ -415,7 +415,7 @@ def coarsest_factor(stencil: wp.array2d(dtype=Any), active: wp.array(dtype=wp.in
                     if gi >= 0 and gi < nx and gj >= 0 and gj < ny:
                         g = gi * ny + gj
                         if active[g] == 1:
-                            a[c, g] = stencil[c, stencil_index(dx, dy, s)]
+                            a[c, g] = a.dtype(stencil[c, stencil_index(dx, dy, s)])
     for k in range(n):
         d = a[k, k]
         for m in range(k):

@@ -3,7 +3,7 @@
 Levels: 0 the particles (the matrix-free PPE operator), 1 a Cartesian grid of square cells of side
 `cell * l0` over the domain [lower, upper] (each unknown particle belongs to the cell holding its position at
 setup), then 2 x 2 aggregation of cells until at most `coarsest_cells` remain. Prolongation P is piecewise
-constant, restriction R = P^T, coarse operators R A P (Galerkin) as dense stencils.
+constant, restriction R = P^T, coarse operators R A P (Galerkin) as dense stencils (float32, STENCIL_DTYPE).
 
 One application z = M r is a symmetric V-cycle: one damped-Jacobi sweep (weight `omega`) before and the same
 after, the coarse correction scaled by `correction` (over-correction: piecewise-constant prolongation
@@ -47,6 +47,12 @@ from .kernels import pressure as pk
 TAIL_CELLS = 1024
 TAIL_BLOCK = 256
 
+# The cell levels' stencils are stored in float32 and widened where they are used (sums and the smoother in the
+# solve's precision). Their Galerkin sums are exact in float64 (sums of float32 weights, then of float32 stencils),
+# so a coupling and its transpose are the same number before rounding and the same float32 after: the V-cycle stays
+# exactly symmetric. It halves the bytes of level 1's passes, which are bandwidth-bound (25 entries a cell).
+STENCIL_DTYPE = wp.float32
+
 
 class Jacobi:
     """z = D^-1 r. ConjugateGradient fuses this into its own kernels when given no preconditioner; the object
@@ -66,7 +72,7 @@ class Level:
     s: int  # stencil half-width
     offset: int  # of its cells in the cell buffers
     stencil_offset: int  # of its stencil in the flat stencil buffer
-    stencil: wp.array  # (cells, (2 s + 1)^2), a view of the flat stencil buffer
+    stencil: wp.array  # (cells, (2 s + 1)^2) in STENCIL_DTYPE, a view of the flat stencil buffer
     flat: wp.array  # the same stencil, flat (the V-cycle kernels' view)
     wd: wp.array  # omega / stencil centre (the smoother; centre 1 on empty cells)
     active: wp.array  # 1 where the cell holds unknowns
@@ -131,7 +137,7 @@ class Multigrid:
         widths = [(2 * s + 1) ** 2 for _, _, s in shapes]
         offsets = np.concatenate([[0], np.cumsum(cells)]).astype(int)
         stencil_offsets = np.concatenate([[0], np.cumsum(np.multiply(cells, widths))]).astype(int)
-        self.cell_stencil = wp.zeros(int(stencil_offsets[-1]), dtype=dt, device=d)
+        self.cell_stencil = wp.zeros(int(stencil_offsets[-1]), dtype=STENCIL_DTYPE, device=d)
         self.cell_wd = wp.ones(int(offsets[-1]), dtype=dt, device=d)
         self.cell_active = wp.zeros(int(offsets[-1]), dtype=wp.int32, device=d)
         self.cell_r = wp.zeros(int(offsets[-1]), dtype=dt, device=d)

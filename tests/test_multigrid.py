@@ -110,7 +110,9 @@ def test_coarse_operators_are_galerkin_products(device):
     empty = np.asarray(R.sum(axis=1)).ravel() == 0
     expected[empty, empty] = 1.0  # empty cells are identity rows
     got = stencil_matrix(L1)
-    np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
+    # stored in float32 (mps_warp/multigrid.py STENCIL_DTYPE): the float64 sums of float32 weights are exact, so the
+    # stencil is the exact product rounded once
+    np.testing.assert_array_equal(got, expected.astype(np.float32))
     assert (L1.active.numpy() == ~empty).all()
     for fine, coarse in zip(mg.levels, mg.levels[1:]):
         f = np.arange(fine.cells)
@@ -121,7 +123,7 @@ def test_coarse_operators_are_galerkin_products(device):
         expected = (R2 @ sp.csr_matrix(stencil_matrix(fine)) @ R2.T).toarray()
         empty = np.asarray(R2.sum(axis=1)).ravel() == 0
         expected[empty, empty] = 1.0
-        np.testing.assert_allclose(stencil_matrix(coarse), expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
+        np.testing.assert_array_equal(stencil_matrix(coarse), expected.astype(np.float32))
 
 
 def test_coarsest_grid_is_solved_exactly(device):
