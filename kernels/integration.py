@@ -100,23 +100,35 @@ def health(
     surface: wp.array(dtype=wp.int32),
     lower: wp.vec3,
     upper: wp.vec3,
+    threads: int,
     max_speed2: wp.array(dtype=float),
     counts: wp.array(dtype=wp.int32),
 ):
     """Cheap per-step check: the largest fluid |v|^2; counts[0]: particles non-finite or outside the domain;
-    counts[1]: fluid particles on the free surface."""
-    i = wp.tid()
-    if kind[i] == DUMMY:
-        return
-    xi = x[i]
-    vi = v[i]
-    s2 = wp.dot(vi, vi)
-    finite = wp.isfinite(s2) and wp.isfinite(xi[0]) and wp.isfinite(xi[1]) and wp.isfinite(xi[2])
-    inside = xi[0] >= lower[0] and xi[0] <= upper[0] and xi[1] >= lower[1] and xi[1] <= upper[1]
-    inside = inside and xi[2] >= lower[2] and xi[2] <= upper[2]
-    if not (finite and inside):
-        wp.atomic_add(counts, 0, 1)
-    elif kind[i] == FLUID:
-        wp.atomic_max(max_speed2, 0, s2)
-        if surface[i] == 1:
-            wp.atomic_add(counts, 1, 1)
+    counts[1]: fluid particles on the free surface. Thread t takes particles t, t + T, ... (T = `threads`) and
+    adds its own maximum and counts atomically: T atomics, not one per particle (a float atomic max on one address
+    from every particle cost 247 us of a 5.2 ms step on the H200, 2026-12-16). Max and integer sums do not depend
+    on the order."""
+    t = wp.tid()
+    s2_max = float(0.0)
+    bad = int(0)
+    at_surface = int(0)
+    for i in range(t, x.shape[0], threads):
+        if kind[i] != DUMMY:
+            xi = x[i]
+            vi = v[i]
+            s2 = wp.dot(vi, vi)
+            finite = wp.isfinite(s2) and wp.isfinite(xi[0]) and wp.isfinite(xi[1]) and wp.isfinite(xi[2])
+            inside = xi[0] >= lower[0] and xi[0] <= upper[0] and xi[1] >= lower[1] and xi[1] <= upper[1]
+            inside = inside and xi[2] >= lower[2] and xi[2] <= upper[2]
+            if not (finite and inside):
+                bad += 1
+            elif kind[i] == FLUID:
+                s2_max = wp.max(s2_max, s2)
+                if surface[i] == 1:
+                    at_surface += 1
+    if bad > 0:
+        wp.atomic_add(counts, 0, bad)
+    if at_surface > 0:
+        wp.atomic_add(counts, 1, at_surface)
+    wp.atomic_max(max_speed2, 0, s2_max)

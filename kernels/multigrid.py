@@ -130,7 +130,6 @@ class LevelKernels(NamedTuple):
     down_cells: wp.Kernel
     up_cells: wp.Kernel
     tail_cycle: wp.Kernel
-    galerkin_rows: wp.Kernel
     galerkin_particles: wp.Kernel
     galerkin_cells: wp.Kernel
 
@@ -263,59 +262,43 @@ def level_kernels(S: int) -> LevelKernels:
     SC = (S + 1) // 2  # the half-width of the next coarser level
     WC = (2 * SC + 1) ** 2
 
-    def galerkin_rows(
+    def galerkin_particles(
+        order: wp.array(dtype=wp.int32),
+        start: wp.array(dtype=wp.int32),
+        end: wp.array(dtype=wp.int32),
         cell_of: wp.array(dtype=wp.int32),
         row: wp.array2d(dtype=wp.int32),
         row_count: wp.array(dtype=wp.int32),
         coef: wp.array2d(dtype=Any),
         diag: wp.array(dtype=Any),
         ny: int,
-        rows: wp.array2d(dtype=Any),
-    ):
-        """Particle i's row of A gathered by the cells of its columns, relative to its own cell (half-width S):
-        rows[i] = P^T a_i, the part of R A P that cell_of[i] sums. A coupling to a cell beyond the stencil (only
-        for positions clamped into the grid) is dropped on both sides, which keeps the operator symmetric and
-        diagonally dominant. One thread per particle, its sums in a local array (2026-12-16: one thread per cell
-        looping over its particles before, 188 us on the H100 paper tank)."""
-        i = wp.tid()
-        c = cell_of[i]
-        if c < 0:
-            return
-        ci = c / ny
-        cj = c - ci * ny
-        centre = stencil_index(0, 0, S)
-        acc = wp.vector(rows.dtype(0.0), length=wp.static(W))
-        acc[centre] = diag[i]
-        for m in range(row_count[i]):
-            d = cell_of[row[m, i]]
-            di = d / ny
-            dx = di - ci
-            dy = d - di * ny - cj
-            if wp.abs(dx) <= S and wp.abs(dy) <= S:
-                q = stencil_index(dx, dy, S)
-                acc[q] = acc[q] - rows.dtype(coef[m, i])
-        for q in range(wp.static(W)):
-            rows[i, q] = acc[q]
-
-    def galerkin_particles(
-        order: wp.array(dtype=wp.int32),
-        start: wp.array(dtype=wp.int32),
-        end: wp.array(dtype=wp.int32),
-        rows: wp.array2d(dtype=Any),
         omega: Any,
         stencil: wp.array2d(dtype=Any),
         wd: wp.array(dtype=Any),
         active: wp.array(dtype=wp.int32),
     ):
-        """Level 1 (half-width S) = R A P: cell c sums the rows (galerkin_rows) of its particles in sorted order.
-        Empty cells become identity rows (active = 0). wd = omega / diagonal."""
+        """Level 1 (half-width S) = R A P: cell c sums the rows of its particles, in a local array in the solve's
+        precision (a global read-modify-write per neighbour before 2026-12-16: 245 -> 188 us on the H100 paper tank;
+        one thread per particle and a second pass over the cells measured 208 + 65 us on the H200, and was dropped).
+        A coupling to a cell beyond the stencil (only for positions clamped into the grid) is dropped on both sides,
+        which keeps the operator symmetric and diagonally dominant. Empty cells become identity rows (active = 0).
+        wd = omega / diagonal."""
         c = wp.tid()
+        ci = c / ny
+        cj = c - ci * ny
         centre = stencil_index(0, 0, S)
-        acc = wp.vector(rows.dtype(0.0), length=wp.static(W))
+        acc = wp.vector(wd.dtype(0.0), length=wp.static(W))
         for k in range(start[c], end[c]):
             i = order[k]
-            for q in range(wp.static(W)):
-                acc[q] = acc[q] + rows[i, q]
+            acc[centre] = acc[centre] + diag[i]
+            for m in range(row_count[i]):
+                d = cell_of[row[m, i]]
+                di = d / ny
+                dx = di - ci
+                dy = d - di * ny - cj
+                if wp.abs(dx) <= S and wp.abs(dy) <= S:
+                    q = stencil_index(dx, dy, S)
+                    acc[q] = acc[q] - wd.dtype(coef[m, i])
         for q in range(wp.static(W)):
             stencil[c, q] = stencil.dtype(acc[q])
         a = wd.dtype(stencil[c, centre])
@@ -374,7 +357,7 @@ def level_kernels(S: int) -> LevelKernels:
             wd[c] = omega
 
     return LevelKernels(*(wp.kernel(_named(f, f"{f.__name__}_s{S}"))
-                          for f in (down_cells, up_cells, tail_cycle, galerkin_rows, galerkin_particles, galerkin_cells)))
+                          for f in (down_cells, up_cells, tail_cycle, galerkin_particles, galerkin_cells)))
 
 
 _LEVEL_KERNELS: dict[int, LevelKernels] = {}

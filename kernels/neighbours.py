@@ -17,7 +17,9 @@ def build_neighbour_list(
     most: wp.array(dtype=wp.int32),
 ):
     """Lists every j != i with |x_j - x_i| < radius; stores and counts up to neighbours.shape[0] (so a reader
-    never leaves the storage), and `most` is the largest true count (more than the capacity: build again)."""
+    never leaves the storage). `most` is the largest true count of the particles over the capacity (build again
+    with room for it), 0 when all fit: only those particles touch it, so the normal build has no atomic (one
+    contended atomic per particle before 2026-12-16)."""
     tid = wp.tid()
     i = wp.hash_grid_point_id(grid, tid)
     xi = x[i]
@@ -30,7 +32,8 @@ def build_neighbour_list(
                     neighbours[n, i] = j
                 n += 1
     count[i] = wp.min(n, capacity)
-    wp.atomic_max(most, 0, n)
+    if n > capacity:
+        wp.atomic_max(most, 0, n)
 
 
 @wp.kernel

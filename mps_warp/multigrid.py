@@ -124,7 +124,6 @@ class Multigrid:
         self.key_bits = max(1, int(cells).bit_length())  # keys run 0..cells
         self.t = wp.zeros(count, dtype=dtype, device=self.device)
         self.wd = wp.zeros(count, dtype=dtype, device=self.device)  # omega / diag of the particles
-        self.rows = wp.zeros((count, self.levels[0].stencil.shape[1]), dtype=dtype, device=self.device)  # P^T a_i
         self._operator = None
         self._commands = None
         self._commands_key = None
@@ -178,11 +177,9 @@ class Multigrid:
         self.start.zero_()
         self.end.zero_()
         wp.launch(mk.cell_ranges, dim=n, device=d, inputs=[self.keys, n, L1.cells, self.start, self.end])
-        kernels = mk.level_kernels_for(L1.s)
-        wp.launch(kernels.galerkin_rows, dim=n, device=d, inputs=[self.cell_of, operator.row, operator.row_count,
-                                                                   operator.coef, operator.diag, L1.ny, self.rows])
-        wp.launch(kernels.galerkin_particles, dim=L1.cells, device=d,
-                  inputs=[self.order, self.start, self.end, self.rows, self.omega, L1.stencil, L1.wd, L1.active])
+        wp.launch(mk.level_kernels_for(L1.s).galerkin_particles, dim=L1.cells, device=d,
+                  inputs=[self.order, self.start, self.end, self.cell_of, operator.row, operator.row_count,
+                          operator.coef, operator.diag, L1.ny, self.omega, L1.stencil, L1.wd, L1.active])
         wp.launch(mk.weighted_inverse, dim=n, device=d, inputs=[operator.diag, self.omega, self.wd])
         for fine, coarse in zip(self.levels, self.levels[1:]):
             wp.launch(mk.level_kernels_for(fine.s).galerkin_cells, dim=coarse.cells, device=d,

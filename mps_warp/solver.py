@@ -65,6 +65,9 @@ GAUGE_MIN_DENSITY = 0.5
 HOST_STAGES = ("walls", "bodies", "body_forces")
 # Launch policy switch (benchmarks turn it off to compare: bench/bench_step.py --no-capture).
 CAPTURE_STEP = True
+# Launch policy of the health check: this many threads, each over a strided share of the particles (not yet measured
+# on a GPU; the kernel with one thread and a contended float atomic per particle cost 247 us a step on the H200).
+HEALTH_THREADS = 4096
 WEIGHT_KINDS = {"non_singular": 0, "original": 1}
 GRADIENTS = {"symmetric": ok.GRADIENT_SYMMETRIC, "minimum": ok.GRADIENT_MINIMUM,
              "symmetric_relative": ok.GRADIENT_SYMMETRIC_RELATIVE, "capped": ok.GRADIENT_CAPPED,
@@ -384,7 +387,9 @@ class Solver:
         s = self.state
         self.speed2.zero_()
         self.counts.zero_()
-        self._launch(ik.health, [s.x, s.v, s.kind, s.surface, self.lower, self.upper, self.speed2, self.counts])
+        threads = min(s.count, HEALTH_THREADS)
+        wp.launch(ik.health, dim=threads, device=self.device,
+                  inputs=[s.x, s.v, s.kind, s.surface, self.lower, self.upper, threads, self.speed2, self.counts])
 
     # -- the step -----------------------------------------------------------------------------------
     def next_dt(self) -> float:

@@ -85,3 +85,35 @@ def test_time_step_above_the_gravity_number_is_refused():
 
     with pytest.raises(CaseError, match="above the gravity-number limit"):
         _solver("cpu", ["time.dt=0.002"])
+
+
+def test_health_check_counts_and_maximum_against_numpy(device):
+    """The health kernel (a strided share of the particles per thread, one atomic per thread) on 10,000 particles,
+    more than HEALTH_THREADS, with non-finite, escaped, dummy and surface particles: the counts and the largest fluid
+    speed equal numpy's."""
+    from mps_warp.kernels import integration as ik
+    from mps_warp.kernels.kinds import DUMMY, FLUID
+    from mps_warp.solver import HEALTH_THREADS
+
+    rng = np.random.default_rng(5)
+    n = 10_000
+    assert n > HEALTH_THREADS
+    x = rng.uniform(0.0, 1.0, size=(n, 3)).astype(np.float32)
+    x[:, 2] = 0.0
+    v = rng.normal(size=(n, 3)).astype(np.float32)
+    kind = rng.choice([FLUID, 1, DUMMY], size=n, p=[0.8, 0.1, 0.1]).astype(np.int32)
+    surface = (rng.random(n) < 0.2).astype(np.int32)
+    x[rng.choice(n, 7, replace=False), 0] = 1.5  # escaped
+    v[rng.choice(n, 5, replace=False), 1] = np.nan  # non-finite
+    lower, upper = wp.vec3(0.0, 0.0, 0.0), wp.vec3(1.0, 1.0, 0.0)
+    s2 = np.sum(v.astype(np.float64) ** 2, axis=1)
+    counted = kind != DUMMY
+    ok_ = np.isfinite(s2) & np.isfinite(x).all(axis=1) & (x[:, 0] <= 1.0) & (x[:, 1] <= 1.0)
+    fluid = counted & ok_ & (kind == FLUID)
+    speed2, counts = wp.zeros(1, dtype=float, device=device), wp.zeros(2, dtype=wp.int32, device=device)
+    threads = min(n, HEALTH_THREADS)
+    arrays = [wp.array(a, dtype=t, device=device) for a, t in ((x, wp.vec3), (v, wp.vec3), (kind, wp.int32),
+                                                                (surface, wp.int32))]
+    wp.launch(ik.health, dim=threads, device=device, inputs=[*arrays, lower, upper, threads, speed2, counts])
+    assert counts.numpy().tolist() == [int((counted & ~ok_).sum()), int((fluid & (surface == 1)).sum())]
+    assert speed2.numpy()[0] == pytest.approx(np.max(np.sum(v[fluid].astype(np.float64) ** 2, axis=1)), rel=1e-6)
