@@ -305,8 +305,10 @@ def level_kernels(S: int) -> LevelKernels:
         if end[c] > start[c] and a > wd.dtype(0.0):
             active[c] = 1
             wd[c] = omega / a
-        else:
+        else:  # an identity row, as the cell passes assume for empty cells
             active[c] = 0
+            for q in range(wp.static(W)):
+                stencil[c, q] = stencil.dtype(0.0)
             stencil[c, centre] = stencil.dtype(1.0)
             wd[c] = omega
 

@@ -192,11 +192,14 @@ def test_vcycle_matches_its_formula(device, text):
     assert error < 1e-11, error
 
 
-def test_small_levels_in_one_launch_match_one_launch_per_level(device):
+def test_small_levels_in_one_launch_match_one_launch_per_level(device, monkeypatch):
     """The V-cycle's tail (the levels of at most TAIL_CELLS cells in one block, kernels/multigrid.py `tail_cycle`)
     against the same cycle launched level by level: the same functions in the same order, so bit for bit on the
-    CPU; on CUDA a missing barrier between levels would read half-updated levels (the DEEP tail's first level, 558
-    cells, takes the block's 256 threads three rounds)."""
+    CPU; a missing barrier between levels would read half-updated levels (the DEEP tail's first level, 558 cells,
+    takes the block's 256 threads three rounds). On the CPU a block has one thread unless Warp's cooperative CPU
+    blocks are on, so they are turned on here (without the first barrier this test then fails on the CPU too)."""
+    if hasattr(wp.config, "enable_cpu_blocks"):
+        monkeypatch.setattr(wp.config, "enable_cpu_blocks", True)
     s = assembled(DEEP, device)
     fused, split = multigrid_for(s), multigrid_for(s, tail_cells=0)
     assert fused.tail == 1 and split.tail is None and fused.levels[1].cells > 256
