@@ -22,6 +22,15 @@ def stencil_index(dx: int, dy: int, s: int) -> int:
     return (dx + s) * (2 * s + 1) + dy + s
 
 
+@wp.func
+def coarsest_row(inverse: wp.array2d(dtype=Any), r: wp.array(dtype=Any), o: int, i: int):
+    """(A^-1 r)_i on the coarsest grid (its cells from r[o]), a fixed-order sum."""
+    acc = r.dtype(0.0)
+    for j in range(inverse.shape[0]):
+        acc += inverse[i, j] * r[o + j]
+    return acc
+
+
 # -- setup ---------------------------------------------------------------------------------------------
 @wp.kernel
 def assign_cells(
@@ -245,10 +254,7 @@ def level_kernels(S: int) -> LevelKernels:
         n = meta[last, 0] * meta[last, 1]
         oc = meta[last, 2]
         for i in range(lane, n, threads):
-            acc = z.dtype(0.0)
-            for j in range(n):
-                acc += inverse[i, j] * r[oc + j]
-            z[oc + i] = acc
+            z[oc + i] = coarsest_row(inverse, r, oc, i)
         wp.tile_sum(wp.tile(lane))
         for m in range(last - first):
             k = last - 1 - m
@@ -438,9 +444,6 @@ def coarsest_inverse(factor: wp.array2d(dtype=Any), inverse: wp.array2d(dtype=An
 
 @wp.kernel
 def coarsest_apply(inverse: wp.array2d(dtype=Any), r: wp.array(dtype=Any), z: wp.array(dtype=Any)):
-    """z = A^-1 r on the coarsest grid, one thread per cell (a fixed-order sum)."""
+    """z = A^-1 r on the coarsest grid, one thread per cell."""
     i = wp.tid()
-    acc = z.dtype(0.0)
-    for j in range(r.shape[0]):
-        acc += inverse[i, j] * r[j]
-    z[i] = acc
+    z[i] = coarsest_row(inverse, r, 0, i)
