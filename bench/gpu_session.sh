@@ -18,6 +18,8 @@
 #   bash bench/gpu_session.sh capped  # the paper-scale wave tank to 10 s with mps.gradient = capped
 #   bash bench/gpu_session.sh profile # where a PPE solve's time goes on the paper tank (bench/profile_solve.py)
 #   bash bench/gpu_session.sh standing # the standing wave's period against linear theory at l0 = 0.01 / 0.005 / 0.0025 m
+#   bash bench/gpu_session.sh latency # one dependent launch in a CUDA graph (bench/bench_latency.py)
+#   bash bench/gpu_session.sh rollstep # the paper rolling box for 30 steps (bench_step.py --case)
 #   bash bench/gpu_session.sh study   # error against run time: the paper tank at l0 = 0.02 and 0.01 m, both forms, 8 s
 # The machine has no pyvista and `pip install -e .` does not map mps_warp.kernels there: use the tree as is.
 set -u
@@ -60,6 +62,9 @@ for what in "$@"; do
              --steps 30 --warmup 5 2>&1 | grep '^|' | tee -a "$OUT/bench_cuda.txt"
            timeout 100 python3 bench/bench_step.py --device cuda --sizes 200000 --steps 30 --warmup 5 --no-capture \
              2>&1 | grep '^|' | tee -a "$OUT/bench_cuda.txt" ;;
+    latency) timeout 120 python3 bench/bench_latency.py --device cuda 2>&1 | grep -v Warning | tee -a "$OUT/latency.txt" ;;
+    rollstep) timeout 150 python3 bench/bench_step.py --device cuda --case cases/rolling_box.toml --steps 30 --warmup 5 \
+               2>&1 | grep '^|' | tee -a "$OUT/bench_cuda.txt" ;;
     wave)    run_case wave_tank cases/wave_tank.toml 590 ;;
     capped)  run_case wave_tank_capped cases/wave_tank.toml 590 "--set mps.gradient=capped" ;;
     rolling) run_case rolling_box cases/rolling_box.toml 590 ;;
