@@ -28,6 +28,9 @@ job_args() {  # JOB -> "case file|extra --set options". The cases as shipped use
     decay)                echo "cases/roll_decay.toml|" ;;
     rolling_relative)     echo "cases/rolling_box.toml|$OLD" ;;  # the former shipped scheme, for comparison
     wave_tol1e-4)         echo "cases/wave_tank.toml|--set ppe.tolerance=1e-4" ;;  # issue 5: a looser PPE tolerance
+    rolling_tol1e-4)      echo "cases/rolling_box.toml|--set ppe.tolerance=1e-4" ;;  # issue 5 (thirteenth session)
+    rolling_tol1e-5)      echo "cases/rolling_box.toml|--set ppe.tolerance=1e-5" ;;
+    rolling_tol1e-4_f32)  echo "cases/rolling_box.toml|--set ppe.tolerance=1e-4 --set ppe.precision=float32" ;;
     disp_0.01)            echo "bench/dispersion.toml|$L01" ;;  # the eleven-gauge dispersion measurement
     disp_0.005)           echo "bench/dispersion.toml|--set particles.spacing=0.005 --set time.dt=0.00045" ;;
     disp_0.004)           echo "bench/dispersion.toml|" ;;
