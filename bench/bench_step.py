@@ -105,6 +105,24 @@ def measure(case, device, steps: int, warmup: int):
     return s, total, split, iterations / steps
 
 
+def graphs_only_ms(s, steps: int) -> float | None:
+    """Milliseconds per step of the step's captured graphs replayed back to back, with none of the host's work
+    between them (the uncaptured stages, the read-back and its synchronisation, the body's kick): what the GPU
+    takes for a step, so the full step's time minus this is the host's share. None without captured graphs."""
+    graphs = [g for _, g in sorted(s._graphs.items())]
+    if not graphs:
+        return None
+    for g in graphs:
+        wp.capture_launch(g)
+    wp.synchronize_device(s.device)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        for g in graphs:
+            wp.capture_launch(g)
+    wp.synchronize_device(s.device)
+    return (time.perf_counter() - t0) / steps * 1e3
+
+
 def output_per_step(s, case, frames: int = 3) -> float:
     """Seconds per step the run's output costs the stepping thread at the case's frame rate: a frame (device copy,
     results.h5, body snapshots; VTK, where pyvista is installed, goes to a worker thread) spread over the steps
@@ -171,6 +189,11 @@ def main(argv=None):
                " | ".join(f"{split[c] * 1e3:.3f}" for c in EXTRA) + " |")
         print(row, flush=True)
         rows.append(row)
+        gpu = graphs_only_ms(solver, args.steps)
+        if gpu is not None:
+            print(f"{label}: the step's {len(solver._graphs)} captured graphs replayed back to back: {gpu:.3f} ms per "
+                  f"step; the full step {total * 1e3:.3f} ms (host share {100 * (1 - gpu / (total * 1e3)):.0f} %)",
+                  flush=True)
     if args.table:
         with open(args.table, "a") as f:
             f.write("\n".join(rows) + "\n")
