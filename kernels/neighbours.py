@@ -37,6 +37,30 @@ def build_neighbour_list(
 
 
 @wp.kernel
+def list_is_stale(
+    x: wp.array(dtype=wp.vec3),
+    v: wp.array(dtype=wp.vec3),
+    built_at: wp.array(dtype=wp.vec3),
+    dt: float,
+    acceleration: float,
+    half_skin: float,
+    stale: wp.array(dtype=wp.int32),
+):
+    """stale[0] = 1 if a particle has moved, since the list was built, so far that with this step's reach it could
+    come within the kernel radius of a particle the list left out: |x - built_at| + (|v| + a dt) dt >= half the
+    skin (two particles close in on each other by at most the sum of their moves). Never clears the flag."""
+    i = wp.tid()
+    if wp.length(x[i] - built_at[i]) + (wp.length(v[i]) + acceleration * dt) * dt >= half_skin:
+        stale[0] = 1
+
+
+@wp.kernel
+def count_build(builds: wp.array(dtype=wp.int32), stale: wp.array(dtype=wp.int32)):
+    builds[0] = builds[0] + 1
+    stale[0] = 0
+
+
+@wp.kernel
 def number_density(
     x: wp.array(dtype=wp.vec3),
     neighbours: wp.array2d(dtype=wp.int32),

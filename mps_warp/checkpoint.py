@@ -2,7 +2,8 @@
 rename), so that `mps-warp run --restart DIR` continues a stopped or killed run exactly where it was.
 
 A checkpoint holds the case (text, overrides, path), the particle fields the step reads (positions,
-velocities, pressure, number density, surface flags) and their memory order (`id`, kernels/reorder.py), the
+velocities, pressure, number density, surface flags) and their memory order (`id`, kernels/reorder.py), where the
+neighbour list was last built (it is kept from step to step, mps_warp/neighbours.py), the
 solver's clock (step, time, last maximum speed), the next frame time, and every step diagnostic, gauge reading
 and frame written so far. On restart results.h5 is written anew from it, and frame files written after it are
 removed, so the restarted run's output is the output of a run that went straight through. On the same device the
@@ -46,6 +47,8 @@ def write_checkpoint(folder: Path, solver, output, next_frame: float) -> Path:
         for name in STATE_FIELDS:
             f[f"state/{name}"] = getattr(solver.state, name).numpy()
         f["state/id"] = solver.state.id.numpy()  # the memory order (kernels/reorder.py)
+        # where the neighbour list was last built (it is kept from step to step): rebuilt there on restart
+        f["state/list_origin"], f.attrs["list_stale"] = solver.nlist.origin()
         output.copy_history(f.create_group("history"))
     os.replace(tmp, path)
     return path
@@ -65,7 +68,8 @@ def read_checkpoint(folder: Path):
         overrides = json.loads(f["case/overrides"][()])
         case = parse_case(text, overrides, name=f["case"].attrs["name"], path=f["case"].attrs["path"])
         attrs = {k: f.attrs[k] for k in f.attrs}
-        state = {name: f[f"state/{name}"][:] for name in STATE_FIELDS + ("id",) if f"state/{name}" in f}
+        state = {name: f[f"state/{name}"][:] for name in STATE_FIELDS + ("id", "list_origin")
+                 if f"state/{name}" in f}
     return case, attrs, state
 
 
@@ -77,6 +81,8 @@ def load_state(solver, attrs: dict, state: dict) -> None:
     for name in STATE_FIELDS:
         getattr(solver.state, name).assign(wp.array(state[name], dtype=getattr(solver.state, name).dtype,
                                                     device="cpu"))
+    if "list_origin" in state:  # else (a checkpoint from before 2026-12-16) the list is built at the first step
+        solver.nlist.restore(state["list_origin"], int(attrs.get("list_stale", 1)))
     solver.step_count = int(attrs["step"])
     solver.time = float(attrs["time"])
     solver.max_speed = float(attrs["max_speed"])

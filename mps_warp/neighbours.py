@@ -1,9 +1,11 @@
-"""Neighbour list: a `wp.HashGrid` query once per step, stored as fixed-capacity columns.
+"""Neighbour list: a `wp.HashGrid` query, kept from step to step, stored as fixed-capacity columns.
 
 `neighbours[m, i]` is the m-th neighbour of particle i, `count[i]` how many there are. The capacity
 grows when a particle has more neighbours than fit (the build, or the solver's step, is then repeated),
-so no neighbour is ever dropped. Kernels always index `[m, i]`; the memory layout behind it is a per-device policy
-(`column_array`).
+so no neighbour is ever dropped. The list holds every pair within radius = (kernel radius + skin) where it was built;
+`update` builds it again only when a particle could have moved, with the step's reach, half the skin (times
+SKIN_MARGIN) since: until then every pair within the kernel radius is still in it (kernels filter by distance).
+Kernels always index `[m, i]`; the memory layout behind it is a per-device policy (`column_array`).
 """
 
 from __future__ import annotations
@@ -14,6 +16,10 @@ import numpy as np
 import warp as wp
 
 from .kernels import neighbours as nk
+
+# The list is built again once a particle could have used this share of half the skin (the rest is left for the
+# step's pressure correction, which the reach |v| dt + a dt^2 does not bound).
+SKIN_MARGIN = 0.9
 
 
 def column_array(capacity: int, count: int, dtype, device) -> wp.array:
@@ -32,8 +38,11 @@ class NeighbourList:
     # builds this list's grid is valid only while no other grid was built since (mps_warp/solver.py checks).
     last_built: "NeighbourList | None" = None
 
-    def __init__(self, count: int, radius: float, capacity: int, lower: np.ndarray, upper: np.ndarray, device):
+    def __init__(self, count: int, radius: float, capacity: int, lower: np.ndarray, upper: np.ndarray, device,
+                 skin: float = 0.0):
+        """skin: how much of `radius` is skin (m); 0 builds the list at every update."""
         self.radius = float(radius)
+        self.half_skin = 0.5 * SKIN_MARGIN * float(skin)
         self.device = device
         dims = [max(1, int(math.ceil((upper[d] - lower[d]) / radius)) + 1) for d in range(2)]
         self.grid = wp.HashGrid(dims[0], dims[1], 1, device=device)
@@ -42,6 +51,9 @@ class NeighbourList:
         self.neighbours = column_array(max(1, capacity), count, wp.int32, device)
         self.most = wp.zeros(1, dtype=wp.int32, device=device)
         self.grown = 0  # how many times the capacity was raised
+        self.built_at = wp.zeros(count, dtype=wp.vec3, device=device)  # the positions of the last build
+        self.stale = wp.full(1, 1, dtype=wp.int32, device=device)  # 1: build at the next update
+        self.builds = wp.zeros(1, dtype=wp.int32, device=device)  # how many times the list was built
 
     @property
     def capacity(self) -> int:
@@ -49,7 +61,7 @@ class NeighbourList:
 
     def build(self, x: wp.array) -> None:
         """Build the list, growing the capacity (and rebuilding) until every neighbour fits: one host read per
-        try. The solver's step uses `launch` and checks `fits` after the step instead (no read inside it)."""
+        try. The solver's step uses `update` and checks `fits` after the step instead (no read inside it)."""
         while True:
             self.launch(x)
             most = int(self.most.numpy()[0])
@@ -60,11 +72,49 @@ class NeighbourList:
     def launch(self, x: wp.array) -> None:
         """Hash grid and list, with no host read (capturable): a particle with more neighbours than the capacity
         keeps the first `capacity`, and `most` records how many the fullest one has."""
+        self._grid(x)
+        self._list(x)
+
+    def update(self, x: wp.array, v: wp.array, dt: float, acceleration: float) -> None:
+        """The step's list, with no host read (capturable): the hash grid at x, then the list again only if it is
+        stale, i.e. a particle has moved so far since the last build that, with this step's reach (|v| + acceleration
+        dt) dt, it could close in on one the list left out (kernels/neighbours.py `list_is_stale`), or if the list
+        was invalidated. The hash grid is built every step: its build holds a copy from host memory, which a
+        conditional graph node may not (CUDA)."""
+        self._grid(x)
+        if self.half_skin > 0.0:
+            wp.launch(nk.list_is_stale, dim=x.shape[0], device=self.device,
+                      inputs=[x, v, self.built_at, float(dt), float(acceleration), self.half_skin, self.stale])
+        else:
+            self.stale.fill_(1)
+        wp.capture_if(self.stale, self._list, x=x)
+
+    def _grid(self, x: wp.array) -> None:
         self.grid.build(x, self.radius)
         NeighbourList.last_built = self
+
+    def _list(self, x: wp.array) -> None:
         self.most.zero_()
         wp.launch(nk.build_neighbour_list, dim=x.shape[0], device=self.device,
                   inputs=[wp.uint64(self.grid.id), x, self.radius, self.neighbours, self.count, self.most])
+        wp.copy(self.built_at, x)
+        wp.launch(nk.count_build, dim=1, device=self.device, inputs=[self.builds, self.stale])
+
+    def invalidate(self) -> None:
+        """Build the list at the next update (the particles were renumbered, or the storage is new)."""
+        self.stale.fill_(1)
+
+    def origin(self) -> tuple[np.ndarray, int]:
+        """(positions of the last build, 1 if a build is pending) for a checkpoint (a host read)."""
+        return self.built_at.numpy(), int(self.stale.numpy()[0])
+
+    def restore(self, built_at: np.ndarray, stale: int) -> None:
+        """The list a checkpointed run had: built again at the positions of its last build, so that a restarted
+        run sums its neighbours in the same order as the run that went straight through (bit for bit)."""
+        if stale:
+            self.invalidate()
+            return
+        self.build(wp.array(built_at, dtype=wp.vec3, device=self.device))
 
     def fits(self, most: int) -> bool:
         return most <= self.capacity
@@ -73,3 +123,4 @@ class NeighbourList:
         """New storage for at least `most` neighbours per particle (then build again)."""
         self.neighbours = column_array(int(most * 1.25) + 4, self.count.shape[0], wp.int32, self.device)
         self.grown += 1
+        self.invalidate()

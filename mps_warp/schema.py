@@ -96,9 +96,12 @@ SECTIONS: dict[str, tuple[str, list[Key]]] = {
            low_open=True),
         _k("re_laplacian", "float", 3.1, "Radius of the Laplacian (viscosity and pressure Poisson equation).",
            "l0", low=1.0, high=6.0, low_open=True),
-        _k("neighbour_skin", "float", 0.5, "Extra radius of the neighbour list, built once per step at the "
-           "start positions and used at the predicted ones; must be at least 2 * time.courant.", "l0",
+        _k("neighbour_skin", "float", 0.5, "Extra radius of the neighbour list, built at the start positions "
+           "and used at the predicted ones; must be at least 2 * time.courant.", "l0",
            low=0.0, high=2.0),
+        _k("reuse_neighbours", "bool", True, "Keep the neighbour list from step to step until a particle could "
+           "have used 90 % of half the skin (then build it again); false: build it every step. The same "
+           "neighbours within the radii either way.", ""),
     ]),
     "time": ("Time stepping. The step is checked before the run: dt <= courant * l0 / velocity_scale, "
              "dt <= diffusion_number * l0^2 / nu and dt <= gravity_number * sqrt(l0 / g).", [

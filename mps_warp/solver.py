@@ -144,7 +144,8 @@ class Solver:
         count = self.particles.count
         self.state = ParticleState.from_particles(self.particles, self.device)
         self.nlist = NeighbourList(count, self.list_radius, int(self.lattice.lattice_neighbours * 1.3) + 8,
-                                   self.particles.lower, self.particles.upper, self.device)
+                                   self.particles.lower, self.particles.upper, self.device,
+                                   skin=mps.neighbour_skin * l0 if mps.reuse_neighbours else 0.0)
         self.motion = paddle_motion(case)
         # The multigrid's cells cover the tank up to its walls' top, not an open tank's spray headroom (4 tank
         # heights), and reach behind the paddle only as far as its motion does, not the domain's generous margin
@@ -314,7 +315,11 @@ class Solver:
                                     GAUGE_HALF_WIDTH * self.case.spacing, self.gauge_top])
 
     def neighbours(self, dt):
-        self.nlist.launch(self.state.x)  # its capacity is checked after the step (step())
+        # the hash grid every step, the list only when stale; its capacity is checked after the step (step())
+        tank = self.case.tank
+        acceleration = self.g + tank.sway_amplitude * (2 * math.pi / tank.sway_period) ** 2 if tank.sway_amplitude \
+            else self.g
+        self.nlist.update(self.state.x, self.state.v, dt, acceleration)
 
     def viscosity(self, dt):
         s, nl, L = self.state, self.nlist, self.lattice
@@ -542,6 +547,7 @@ class Solver:
         wp.copy(st.parent, moved)
         for b in self.bodies:
             wp.launch(rk.renumber, dim=b.count, device=d, inputs=[b.index, inverse])
+        self.nlist.invalidate()  # its indices are the old order's
 
     def _save_last_good(self) -> None:
         """Device copies of the fields a step changes, taken before it (restore_last_good undoes the step)."""

@@ -1,0 +1,75 @@
+"""The neighbour list kept from step to step (mps_warp/neighbours.py, `mps.reuse_neighbours`): it is built again
+only when a particle could have used (most of) half the skin, and until then it still holds every pair within the
+kernel radius, at the start of each step and at its end, checked against all pairs by brute force."""
+
+import os
+
+import numpy as np
+import warp as wp
+
+from conftest import CASES
+from mps_warp.case import load_case
+from mps_warp.solver import Solver
+
+# The dam break at a coarse spacing: a surge front at ~2 m/s moves some particles a fifth of l0 a step.
+DAM = ["particles.spacing=0.02", "time.dt=0.001", "output.vtk=false"]
+
+
+def pairs_within(x: np.ndarray, radius: float) -> set:
+    d = np.linalg.norm(x[:, None, :2] - x[None, :, :2], axis=2)
+    i, j = np.nonzero((d < radius) & ~np.eye(len(x), dtype=bool))
+    return set(zip(i.tolist(), j.tolist()))
+
+
+def listed_pairs(s: Solver) -> set:
+    count = s.nlist.count.numpy()
+    nb = s.nlist.neighbours.numpy()
+    return {(i, int(nb[m, i])) for i in range(len(count)) for m in range(count[i])}
+
+
+def test_kept_list_holds_every_pair_within_the_radius(device):
+    s = Solver(load_case(os.path.join(CASES, "dam_break.toml"), DAM), device)
+    radius = s.list_radius - s.case.mps.neighbour_skin * s.case.spacing  # the largest kernel radius
+    steps = 60
+    for _ in range(steps):
+        before = s.state.x.numpy()
+        s.step()
+        listed = listed_pairs(s)
+        missing_start = pairs_within(before, radius) - listed
+        missing_end = pairs_within(s.state.x.numpy(), radius) - listed
+        assert not missing_start and not missing_end, (s.step_count, len(missing_start), len(missing_end))
+    builds = int(s.nlist.builds.numpy()[0])
+    print(f"\ndam break (l0 = 0.02 m) on {device}: the list built {builds} times in {steps} steps")
+    assert 1 < builds < steps  # kept, and built again as the front moves
+
+
+def test_list_is_built_again_when_a_particle_moves_far(device):
+    s = Solver(load_case(os.path.join(CASES, "hydrostatic.toml"), ["output.vtk=false"]), device)
+    for _ in range(3):
+        s.step()
+    builds = int(s.nlist.builds.numpy()[0])
+    assert builds == 1  # still water: the first build holds
+    x = s.state.x.numpy()
+    fluid = int(np.nonzero(s.state.kind.numpy() == 0)[0][len(x) // 3])
+    x[fluid, 0] += 0.46 * s.case.mps.neighbour_skin * s.case.spacing  # past 0.9 of half the skin
+    s.state.x.assign(wp.array(x, dtype=wp.vec3, device="cpu"))
+    s.nlist.update(s.state.x, s.state.v, s.case.time.dt, s.g)
+    assert int(s.nlist.builds.numpy()[0]) == builds + 1
+    s.nlist.update(s.state.x, s.state.v, s.case.time.dt, s.g)
+    assert int(s.nlist.builds.numpy()[0]) == builds + 1  # and kept again from there
+
+
+def test_kept_list_gives_the_same_run_as_one_built_every_step(device):
+    """The same neighbours within the radii; only the order they are summed in differs."""
+    runs = []
+    for reuse in ("true", "false"):
+        s = Solver(load_case(os.path.join(CASES, "dam_break.toml"), DAM + [f"mps.reuse_neighbours={reuse}"]), device)
+        for _ in range(40):
+            s.step()
+        runs.append((s.state.x.numpy(), int(s.nlist.builds.numpy()[0])))
+    (x_kept, kept), (x_every, every) = runs
+    assert every == 40 and kept < every
+    difference = np.abs(x_kept - x_every).max() / s.case.spacing
+    print(f"\ndam break on {device}: kept list against one built every step after 40 steps: max |dx| = "
+          f"{difference:.2e} l0 ({kept} builds against {every})")
+    assert difference < 1e-3
