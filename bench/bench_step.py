@@ -109,7 +109,7 @@ def graphs_only_ms(s, steps: int) -> float | None:
     """Milliseconds per step of the step's captured graphs replayed back to back, with none of the host's work
     between them (the uncaptured stages, the read-back and its synchronisation, the body's kick): what the GPU
     takes for a step, so the full step's time minus this is the host's share. None without captured graphs."""
-    graphs = [g for _, g in sorted(s._graphs.items())]
+    graphs = [held[1] for _, held in sorted(s._graphs.items())]
     if not graphs:
         return None
     for g in graphs:

@@ -12,17 +12,22 @@ wp.set_module_options({"enable_backward": False})
 def place_body(
     index: wp.array(dtype=wp.int32),
     rest: wp.array(dtype=wp.vec3),
-    cog: wp.vec3,
-    angle: float,
-    velocity: wp.vec3,
-    omega: float,
+    step_values: wp.array(dtype=wp.vec3),
+    slot: int,
     x: wp.array(dtype=wp.vec3),
     v: wp.array(dtype=wp.vec3),
 ):
-    """Body particle k (particle index[k]): x = cog + R(angle) rest[k], v = velocity + omega e_z x (x - cog)."""
+    """Body particle k (particle index[k]): x = cog + R(angle) rest[k], v = velocity + omega e_z x (x - cog), with
+    (cog x, cog y, angle) = step_values[slot] and (velocity x, velocity y, omega) = step_values[slot + 1]."""
     k = wp.tid()
     i = index[k]
     r = rest[k]
+    pose = step_values[slot]
+    rate = step_values[slot + 1]
+    cog = wp.vec3(pose[0], pose[1], 0.0)
+    angle = pose[2]
+    velocity = wp.vec3(rate[0], rate[1], 0.0)
+    omega = rate[2]
     c = wp.cos(angle)
     s = wp.sin(angle)
     arm = wp.vec3(c * r[0] - s * r[1], s * r[0] + c * r[1], 0.0)
@@ -45,7 +50,8 @@ def fluid_force_on_body(
     dummies_have_pressure: int,
     re_laplacian: float,
     viscous_coefficient: float,
-    cog: wp.vec3,
+    step_values: wp.array(dtype=wp.vec3),
+    slot: int,
     force: wp.array(dtype=wp.vec3),
     torque: wp.array(dtype=wp.vec2),
 ):
@@ -57,8 +63,11 @@ def fluid_force_on_body(
     conserve momentum pair by pair (they drop the uniform part of P), so the body force is always taken from
     eq. (5): measured on a half-immersed box, the reaction of the symmetric-relative form carried a fifth of
     the buoyancy, eq. (5) 90 % of it at 5 particles of draft (docs/bodies.md).
-    force[k] is their sum; torque[k] = ((x_j - cog) x f_pressure, (x_j - cog) x f_total) about the body's cog."""
+    force[k] is their sum; torque[k] = ((x_j - cog) x f_pressure, (x_j - cog) x f_total) about the body's cog,
+    (cog x, cog y) = step_values[slot]."""
     k = wp.tid()
+    pose = step_values[slot]
+    cog = wp.vec3(pose[0], pose[1], 0.0)
     j = index[k]
     fp = wp.vec3(0.0)
     fv = wp.vec3(0.0)

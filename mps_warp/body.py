@@ -220,11 +220,15 @@ class RigidBody:
                 self.u[d] = (target[d] - self.q[d]) / dt
                 self.q[d] = target[d]
 
-    def place(self, x: wp.array, v: wp.array) -> None:
-        cog = wp.vec3(float(self.q[0]), float(self.q[1]), 0.0)
-        velocity = wp.vec3(float(self.u[0]), float(self.u[1]), 0.0)
+    def step_values(self) -> tuple[tuple, tuple]:
+        """What the step's kernels read of the body (mps_warp/upload.py): (cog x, cog y, angle) and (velocity x,
+        velocity y, angular velocity)."""
+        return tuple(float(c) for c in self.q), tuple(float(c) for c in self.u)
+
+    def place(self, x: wp.array, v: wp.array, step_values: wp.array, slot: int) -> None:
+        """The particles at the pose in step_values[slot] and moving at step_values[slot + 1] (`step_values`)."""
         wp.launch(bk.place_body, dim=self.count, device=self.device,
-                  inputs=[self.index, self.rest, cog, float(self.q[2]), velocity, float(self.u[2]), x, v])
+                  inputs=[self.index, self.rest, step_values, slot, x, v])
 
     def generalized_force(self) -> np.ndarray:
         return np.array([self.force[0] + self.mass * self.gravity[0], self.force[1] + self.mass * self.gravity[1],

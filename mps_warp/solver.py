@@ -53,6 +53,7 @@ from .pressure import PressureSolver
 from .readback import Readback
 from .state import ParticleState
 from .timestep import adaptive_dt, check_time_step
+from .upload import StepValues
 from .wavemaker import paddle_motion, still_water_depth
 
 # Gauges: the water's top is the highest fluid particle within GAUGE_HALF_WIDTH spacings of the gauge whose number
@@ -61,8 +62,15 @@ from .wavemaker import paddle_motion, still_water_depth
 LAST_GOOD_FIELDS = ("x", "v", "p", "n", "surface")
 GAUGE_HALF_WIDTH = 1.0
 GAUGE_MIN_DENSITY = 0.5
-# Stages whose launches take per-step values from the host (the paddle's and the bodies' poses): never captured.
-HOST_STAGES = ("walls", "bodies", "body_forces")
+# Stages that run on the host and are never captured (none since 2026-12-16: the paddle's and the bodies' per-step
+# values reach the kernels through mps_warp/upload.py).
+HOST_STAGES: tuple[str, ...] = ()
+# mps_warp/upload.py's slots: the paddle's offset and velocity, then two per body.
+PADDLE_SLOT = 0
+
+
+def body_slot(k: int) -> int:
+    return 2 + 2 * k
 # Launch policy switch (benchmarks turn it off to compare: bench/bench_step.py --no-capture).
 CAPTURE_STEP = True
 # Launch policy of the health check: this many threads, each over a strided share of the particles (not yet measured
@@ -185,7 +193,13 @@ class Solver:
         self.repulsion_cap = float(case.physics.density * self.g * mps.repulsion_cap * l0)
         self.lower = wp.vec3(*self.particles.lower)
         self.upper = wp.vec3(*self.particles.upper)
+        self.step_values = StepValues(body_slot(len(self.bodies)), self.device)
         self.stages = self._assemble_stages()
+        # launched before the stages, in the same graph: the copies that let a failed step be undone, and the
+        # host's per-step values
+        self._prologue = [("save", self._save_device_state)]
+        if self.motion is not None or self.bodies:
+            self._prologue.append(("upload", lambda dt: self.step_values.upload()))
         self.segments = self._segments()
         self._graphs: dict[int, tuple] = {}  # segment -> (key, captured graph)
         self._seen: dict[int, tuple] = {}  # segment -> key of its last uncaptured run
@@ -196,6 +210,7 @@ class Solver:
         self.max_speed = 0.0
         self.timer: StageTimer | None = None
         self._last_good = None
+        self._copies_taken = False
         self._sort = None  # radix-sort buffers of reorder()
         self._scratch: dict = {}  # gather buffers of apply_permutation()
         self._stepping = False
@@ -230,7 +245,7 @@ class Solver:
     def _segments(self) -> list[tuple[bool, list]]:
         """The stages in runs: (capturable, [(name, stage), ...]), a host stage alone in its run."""
         out = []
-        for name, stage in self.stages:
+        for name, stage in self._prologue + self.stages:
             capturable = name not in HOST_STAGES
             if out and capturable and out[-1][0]:
                 out[-1][1].append((name, stage))
@@ -271,16 +286,27 @@ class Solver:
         wp.launch(kernel, dim=self.state.count, inputs=inputs, device=self.device)
 
     # -- stages -------------------------------------------------------------------------------------
+    def _prepare(self, dt):
+        """The host's part of the step (the thin Python layer): the paddle's offset and velocity at the step's end,
+        the bodies' drift to their pose at the step's end; written for the step's kernels (mps_warp/upload.py)."""
+        values = self.step_values
+        if self.motion is not None:
+            t = self.time + dt
+            values.set(PADDLE_SLOT, (self.motion.position(t), 0.0, 0.0))
+            values.set(PADDLE_SLOT + 1, (self.motion.velocity(t), 0.0, 0.0))
+        for k, b in enumerate(self.bodies):
+            b.drift(self.time, dt)
+            pose, rate = b.step_values()
+            values.set(body_slot(k), pose)
+            values.set(body_slot(k) + 1, rate)
+
     def walls(self, dt):
-        t = self.time + dt
-        offset = wp.vec3(self.motion.position(t), 0.0, 0.0)
-        velocity = wp.vec3(self.motion.velocity(t), 0.0, 0.0)
-        self._launch(wk.move_group, [self.group, self.rest, PISTON, offset, velocity, self.state.x, self.state.v])
+        self._launch(wk.move_group, [self.group, self.rest, PISTON, self.step_values.device_array, PADDLE_SLOT,
+                                     self.state.x, self.state.v])
 
     def move_bodies(self, dt):
-        for b in self.bodies:
-            b.drift(self.time, dt)
-            b.place(self.state.x, self.state.v)
+        for k, b in enumerate(self.bodies):
+            b.place(self.state.x, self.state.v, self.step_values.device_array, body_slot(k))
 
     def body_forces(self, dt):
         """Pressure (and viscous) force of the fluid on each body's particles at the predicted positions. Launches
@@ -288,13 +314,12 @@ class Solver:
         s, nl, L, c = self.state, self.nlist, self.lattice, self.case
         volume = c.spacing ** c.physics.dimensions
         viscous = c.physics.density * volume * c.physics.viscosity * L.laplacian_coefficient
-        for b in self.bodies:
-            cog = wp.vec3(float(b.q[0]), float(b.q[1]), 0.0)
+        for k, b in enumerate(self.bodies):
             wp.launch(bk.fluid_force_on_body, dim=b.count, device=self.device,
                       inputs=[b.index, s.x, s.v, s.p, s.kind, nl.neighbours, nl.count, L.re_gradient,
                               self.weight_kind, volume * L.pressure_gradient_coefficient,
-                              int(self.pressure.dummy_pressure), L.re_laplacian, viscous, cog, b.particle_force,
-                              b.particle_torque])
+                              int(self.pressure.dummy_pressure), L.re_laplacian, viscous,
+                              self.step_values.device_array, body_slot(k), b.particle_force, b.particle_torque])
 
     def _kick_bodies(self, dt, values: dict) -> None:
         """At the end of a step: sum each body's particle forces (float64, on the host, deterministic) and kick
@@ -451,8 +476,10 @@ class Solver:
         return info
 
     def _run_stages(self, dt: float) -> None:
+        self._prepare(dt)
+        self._copies_taken = True  # the prologue's copies are the first launch: every later change comes after them
         if self.timer is not None:
-            for name, stage in self.stages:
+            for name, stage in self._prologue + self.stages:
                 self.timer(name, stage, dt, self.device)
             return
         for k, (capturable, stages) in enumerate(self.segments):
@@ -550,23 +577,29 @@ class Solver:
         self.nlist.invalidate()  # its indices are the old order's
 
     def _save_last_good(self) -> None:
-        """Device copies of the fields a step changes, taken before it (restore_last_good undoes the step)."""
+        """The host's state before a step (restore_last_good undoes the step); the device fields are copied by the
+        step's first launch (`_save_device_state`, in the step's graph)."""
         s = self.state
         if self._last_good is None:
             self._last_good = {name: wp.empty_like(getattr(s, name)) for name in LAST_GOOD_FIELDS}
-        for name, copy in self._last_good.items():
-            wp.copy(copy, getattr(s, name))
         self._last_good_clock = (self.time, self.step_count, self.max_speed)
         self._last_good_bodies = [b.state() for b in self.bodies]
+        self._copies_taken = False
         self._stepping = True
+
+    def _save_device_state(self, dt) -> None:
+        """Device copies of the fields a step changes (capturable)."""
+        for name, copy in self._last_good.items():
+            wp.copy(copy, getattr(self.state, name))
 
     def restore_last_good(self) -> bool:
         """After a failed step: put back the state from before it. False if the failure came before the step
         changed anything (the state is then good as it is)."""
         if not self._stepping or self._last_good is None:
             return False
-        for name, copy in self._last_good.items():
-            wp.copy(getattr(self.state, name), copy)
+        if self._copies_taken:
+            for name, copy in self._last_good.items():
+                wp.copy(getattr(self.state, name), copy)
         self.time, self.step_count, self.max_speed = self._last_good_clock
         for b, saved in zip(self.bodies, self._last_good_bodies):
             b.load_state(saved)
