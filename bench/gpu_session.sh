@@ -67,7 +67,9 @@ for what in "$@"; do
                2>&1 | grep '^|\|replayed' | tee -a "$OUT/bench_cuda.txt" ;;
     wave)    run_case wave_tank cases/wave_tank.toml 590 ;;
     capped)  run_case wave_tank_capped cases/wave_tank.toml 590 "--set mps.gradient=capped" ;;
-    rolling) run_case rolling_box cases/rolling_box.toml 590 ;;
+    rolling) run_case rolling_box cases/rolling_box.toml 590
+             mkdir -p /tmp/plain && cp docs/data/rolling_box_plain_h200_results.h5 /tmp/plain/results.h5
+             python3 -m mps_warp compare /tmp/plain /tmp/runs/rolling_box 2>&1 | tee "$OUT/rolling_compare.txt" ;;
     decay)   run_case roll_decay cases/roll_decay.toml 330 ;;
     flume) for l0dt in 0.01:0.00064 0.005:0.00045 0.0025:0.00032; do
              l0=${l0dt%%:*}; dt=${l0dt##*:}
