@@ -55,6 +55,16 @@ def list_is_stale(
 
 
 @wp.kernel
+def list_outrun(x: wp.array(dtype=wp.vec3), built_at: wp.array(dtype=wp.vec3), half_skin: float,
+                outrun: wp.array(dtype=wp.int32)):
+    """outrun[0] = 1 if a particle is half the skin or more from where the list was built: a pair the list left out
+    may then be within the kernel radius (the solver takes the step again with a new list). Never clears it."""
+    i = wp.tid()
+    if wp.length(x[i] - built_at[i]) >= half_skin:
+        outrun[0] = 1
+
+
+@wp.kernel
 def count_build(builds: wp.array(dtype=wp.int32), stale: wp.array(dtype=wp.int32)):
     builds[0] = builds[0] + 1
     stale[0] = 0

@@ -5,6 +5,9 @@ grows when a particle has more neighbours than fit (the build, or the solver's s
 so no neighbour is ever dropped. The list holds every pair within radius = (kernel radius + skin) where it was built;
 `update` builds it again only when a particle could have moved, with the step's reach, half the skin (times
 SKIN_MARGIN) since: until then every pair within the kernel radius is still in it (kernels filter by distance).
+The reach (|v| + a dt) dt does not bound every move inside a step (collisions, the pressure's correction), so `check`
+runs where the step's kernels use the list at new positions and flags any particle half the skin or more from where
+the list was built; the solver then takes the step again with a new list (mps_warp/solver.py).
 Kernels always index `[m, i]`; the memory layout behind it is a per-device policy (`column_array`).
 """
 
@@ -39,10 +42,12 @@ class NeighbourList:
     last_built: "NeighbourList | None" = None
 
     def __init__(self, count: int, radius: float, capacity: int, lower: np.ndarray, upper: np.ndarray, device,
-                 skin: float = 0.0):
-        """skin: how much of `radius` is skin (m); 0 builds the list at every update."""
+                 skin: float = 0.0, reuse: bool = True):
+        """skin: how much of `radius` is skin (m); reuse: keep the list from update to update while it holds (else
+        build it at every update)."""
         self.radius = float(radius)
-        self.half_skin = 0.5 * SKIN_MARGIN * float(skin)
+        self.limit = 0.5 * float(skin)  # how far a particle may be from where the list was built
+        self.half_skin = SKIN_MARGIN * self.limit if reuse else 0.0
         self.device = device
         dims = [max(1, int(math.ceil((upper[d] - lower[d]) / radius)) + 1) for d in range(2)]
         self.grid = wp.HashGrid(dims[0], dims[1], 1, device=device)
@@ -54,6 +59,7 @@ class NeighbourList:
         self.built_at = wp.zeros(count, dtype=wp.vec3, device=device)  # the positions of the last build
         self.stale = wp.full(1, 1, dtype=wp.int32, device=device)  # 1: build at the next update
         self.builds = wp.zeros(1, dtype=wp.int32, device=device)  # how many times the list was built
+        self.outrun = wp.zeros(1, dtype=wp.int32, device=device)  # 1: a particle went `limit` or more this step
 
     @property
     def capacity(self) -> int:
@@ -82,6 +88,7 @@ class NeighbourList:
         was invalidated. The hash grid is built every step: its build holds a copy from host memory, which a
         conditional graph node may not (CUDA)."""
         self._grid(x)
+        self.outrun.zero_()
         if self.half_skin > 0.0:
             wp.launch(nk.list_is_stale, dim=x.shape[0], device=self.device,
                       inputs=[x, v, self.built_at, float(dt), float(acceleration), self.half_skin, self.stale])
@@ -99,6 +106,12 @@ class NeighbourList:
                   inputs=[wp.uint64(self.grid.id), x, self.radius, self.neighbours, self.count, self.most])
         wp.copy(self.built_at, x)
         wp.launch(nk.count_build, dim=1, device=self.device, inputs=[self.builds, self.stale])
+
+    def check(self, x: wp.array) -> None:
+        """Flag `outrun` if a particle at x is `limit` (half the skin) or more from where the list was built
+        (capturable; the flag is cleared by `update`)."""
+        wp.launch(nk.list_outrun, dim=x.shape[0], device=self.device, inputs=[x, self.built_at, self.limit,
+                                                                               self.outrun])
 
     def invalidate(self) -> None:
         """Build the list at the next update (the particles were renumbered, or the storage is new)."""

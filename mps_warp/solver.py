@@ -153,7 +153,7 @@ class Solver:
         self.state = ParticleState.from_particles(self.particles, self.device)
         self.nlist = NeighbourList(count, self.list_radius, int(self.lattice.lattice_neighbours * 1.3) + 8,
                                    self.particles.lower, self.particles.upper, self.device,
-                                   skin=mps.neighbour_skin * l0 if mps.reuse_neighbours else 0.0)
+                                   skin=mps.neighbour_skin * l0, reuse=mps.reuse_neighbours)
         self.motion = paddle_motion(case)
         # The multigrid's cells cover the tank up to its walls' top, not an open tank's spray headroom (4 tank
         # heights), and reach behind the paddle only as far as its motion does, not the domain's generous margin
@@ -194,6 +194,8 @@ class Solver:
         self.lower = wp.vec3(*self.particles.lower)
         self.upper = wp.vec3(*self.particles.upper)
         self.step_values = StepValues(body_slot(len(self.bodies)), self.device)
+        # (name, stage) in order. Run them through step(): a stage called alone reads the paddle's and the bodies'
+        # values as the last step's _prepare and upload left them (mps_warp/upload.py)
         self.stages = self._assemble_stages()
         # launched before the stages, in the same graph: the copies that let a failed step be undone, and the
         # host's per-step values
@@ -211,6 +213,7 @@ class Solver:
         self.timer: StageTimer | None = None
         self._last_good = None
         self._copies_taken = False
+        self.retaken_steps = 0  # steps taken again (the list outgrown or outrun)
         self._sort = None  # radix-sort buffers of reorder()
         self._scratch: dict = {}  # gather buffers of apply_permutation()
         self._stepping = False
@@ -259,6 +262,7 @@ class Solver:
         r.add("counts", self.counts)
         r.add("speed2", self.speed2)
         r.add("most", self.nlist.most)
+        r.add("outrun", self.nlist.outrun)
         r.add("cg_flags", self.pressure.cg.flags)
         r.add("cg_dots", self.pressure.cg.dots)
         if self.case.gauge:
@@ -355,6 +359,8 @@ class Solver:
     def predictor(self, dt):
         s = self.state
         self._launch(ik.predict, [s.kind, self.acc, self.frame_gravity(self.time + 0.5 * dt), dt, s.x, s.v])
+        if not self.case.collision.enabled:
+            self.nlist.check(s.x)  # the positions the density, surface, PPE and gradient read the list at
 
     def frame_gravity(self, t: float) -> wp.vec3:
         """Gravity in the tank's frame: g, minus the acceleration of a swaying tank (tank.sway_amplitude)."""
@@ -397,6 +403,7 @@ class Solver:
                                             CORRECTIONS[self.case.mps.gradient_correction], s.surface,
                                             self.repulsion_cap, self.grad])
         self._launch(ik.correct, [s.kind, self.grad, self.case.physics.density, dt, s.x, s.v])
+        self.nlist.check(s.x)  # the positions shifting reads the list at
 
     def shifting(self, dt):
         s, nl, L, c = self.state, self.nlist, self.lattice, self.case.shifting
@@ -412,6 +419,7 @@ class Solver:
         self._launch(ik.collision_impulse, [s.x, s.v, s.kind, nl.neighbours, nl.count,
                                             c.distance * self.case.spacing, c.restitution, self.dv])
         self._launch(ik.apply_collision, [s.kind, self.dv, dt, s.x, s.v])
+        self.nlist.check(s.x)  # the positions the density, surface, PPE and gradient read the list at
 
     def health(self, dt):
         s = self.state
@@ -454,18 +462,31 @@ class Solver:
         self._run_stages(dt)
         values = self.readback.fetch()
         most = int(values["most"][0])
-        if not self.nlist.fits(most):
-            # A particle has more neighbours than the list holds: take the step again from the saved state with
-            # a larger list (the same start positions, so it fits now).
+        if not self.nlist.fits(most) or values["outrun"][0]:
+            # A particle has more neighbours than the list holds (grow it), or went half the skin from where the
+            # list was built (build it anew): take the step again from the saved state with a new list, built at
+            # the step's start positions.
             self.restore_last_good()
             self._stepping = True
-            self.nlist.grow(most)
+            if not self.nlist.fits(most):
+                self.nlist.grow(most)
+            else:
+                self.nlist.invalidate()
+            self.retaken_steps += 1
             self._run_stages(dt)
             values = self.readback.fetch()
+            where = f"step {self.step_count + 1}, t = {self.time:.6g} s"
             if not self.nlist.fits(int(values["most"][0])):
-                raise SimulationError(f"step {self.step_count + 1}: the neighbour list outgrew its new capacity "
+                raise SimulationError(f"{where}: the neighbour list outgrew its new capacity "
                                       f"({self.nlist.capacity}) on the retaken step", step=self.step_count + 1,
                                       time=self.time)
+            if values["outrun"][0]:
+                skin = self.case.mps.neighbour_skin
+                raise SimulationError(
+                    f"{where}: a particle moved half the neighbour skin ({0.5 * skin:g} l0) or more within one "
+                    f"step, with the list built at the step's start (a collision or the pressure's correction "
+                    f"moved it further than its speed says); lower time.dt or raise mps.neighbour_skin",
+                    step=self.step_count + 1, time=self.time)
         self.time += dt
         self.step_count += 1
         info = self._check(dt, values)

@@ -60,6 +60,6 @@ def test_cuda_captured_step_matches_plain_launches(cuda_device):
         b = (fields, b[1] + rows)
     _assert_same(a, b)
     assert not captured.warnings
-    # a graph per run of capturable stages: neighbours .. pressure_solve, and corrector .. gauges
+    # one graph a step: the paddle's and the body's per-step values come through mps_warp/upload.py
     assert sorted(captured._graphs) == [k for k, (capturable, _) in enumerate(captured.segments) if capturable]
-    assert len(captured._graphs) == 2 and not plain._graphs
+    assert len(captured.segments) == 1 and len(captured._graphs) == 1 and not plain._graphs

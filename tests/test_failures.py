@@ -39,13 +39,24 @@ def test_non_finite_velocity_is_diagnosed(device):
     assert s.restore_last_good() and s.step_count == 1
 
 
-def test_runaway_velocity_stops_before_the_step(device):
+def test_runaway_velocity_stops_the_step_that_outruns_the_list(device):
+    """A particle given 10 m/s upwards (1 l0 per step, 4 x half the skin) between steps: the host's check before the
+    step does not know its speed yet, so the step's own check (mps_warp/neighbours.py `check`) finds it half the skin
+    from where the list was built, the step is taken again with a new list, and that still outruns it: the run
+    stops with the last good state (before 2026-12-16 that step went through with an incomplete list)."""
     s = _solver(device)
     s.step()
     i = int(np.flatnonzero(s.particles.kind == FLUID)[50])
-    _set_particle(s, "v", i, [0.0, 10.0, 0.0])  # upwards: 1 l0 per step, 4 x half the skin (0.25 l0); at 5 m/s the
-    # pressure of its 3.1 l0 neighbourhood brakes it to 1.4 m/s within the step
-    s.step()  # the health check of this step measures the speed
+    _set_particle(s, "v", i, [0.0, 10.0, 0.0])
+    with pytest.raises(SimulationError, match="moved half the neighbour skin .* or more within one step"):
+        s.step()
+    assert s.retaken_steps == 1 and s.step_count == 1
+
+
+def test_runaway_velocity_stops_before_the_step(device):
+    s = _solver(device)
+    s.step()
+    s.max_speed = 10.0  # as the health check of a step would have measured it
     with pytest.raises(SimulationError, match="runaway velocity: max \\|v\\| = .* more than half the neighbour skin"):
         s.step()
 

@@ -1,6 +1,8 @@
 """The neighbour list kept from step to step (mps_warp/neighbours.py, `mps.reuse_neighbours`): it is built again
 only when a particle could have used (most of) half the skin, and until then it still holds every pair within the
-kernel radius, at the start of each step and at its end, checked against all pairs by brute force."""
+kernel radius, at the start of each step and at its end, checked against all pairs by brute force. Inside a step the
+list's own check (half the skin from where it was built) guards the positions the kernels read it at; a step that
+outruns it is taken again with a new list."""
 
 import os
 
@@ -41,6 +43,23 @@ def test_kept_list_holds_every_pair_within_the_radius(device):
     builds = int(s.nlist.builds.numpy()[0])
     print(f"\ndam break (l0 = 0.02 m) on {device}: the list built {builds} times in {steps} steps")
     assert 1 < builds < steps  # kept, and built again as the front moves
+
+
+def test_a_list_outrun_inside_a_step_makes_the_step_be_taken_again(device):
+    """With the check before each step switched off (the list never counts as stale), the check where the step's
+    kernels read the list catches every particle half the skin from where the list was built: the step is taken
+    again with a new list, and the list still holds every pair at the start and the end of every step."""
+    s = Solver(load_case(os.path.join(CASES, "dam_break.toml"), DAM), device)
+    s.nlist.half_skin = 1.0e9  # never stale before a step
+    radius = s.list_radius - s.case.mps.neighbour_skin * s.case.spacing
+    for _ in range(40):
+        before = s.state.x.numpy()
+        s.step()
+        listed = listed_pairs(s)
+        assert not (pairs_within(before, radius) - listed) and not (pairs_within(s.state.x.numpy(), radius) - listed)
+    builds = int(s.nlist.builds.numpy()[0])
+    print(f"\ndam break on {device}, no check before the steps: {s.retaken_steps} steps taken again, {builds} builds")
+    assert s.retaken_steps >= 1 and builds == 1 + s.retaken_steps
 
 
 def test_list_is_built_again_when_a_particle_moves_far(device):
