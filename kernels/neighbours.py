@@ -55,13 +55,24 @@ def list_is_stale(
 
 
 @wp.kernel
-def list_outrun(x: wp.array(dtype=wp.vec3), built_at: wp.array(dtype=wp.vec3), half_skin: float,
-                outrun: wp.array(dtype=wp.int32)):
-    """outrun[0] = 1 if a particle is half the skin or more from where the list was built: a pair the list left out
-    may then be within the kernel radius (the solver takes the step again with a new list). Never clears it."""
+def moved_max(x: wp.array(dtype=wp.vec3), built_at: wp.array(dtype=wp.vec3), half_skin: float, slot: int,
+              largest: wp.array(dtype=float)):
+    """largest[slot] = the largest move since the list was built among particles that moved half the skin or more
+    (only those touch it: two particles can close in by the skin only if one of them moved half of it)."""
     i = wp.tid()
-    if wp.length(x[i] - built_at[i]) >= half_skin:
-        outrun[0] = 1
+    d = wp.length(x[i] - built_at[i])
+    if d >= half_skin:
+        wp.atomic_max(largest, slot, d)
+
+
+@wp.kernel
+def moved_pairs(x: wp.array(dtype=wp.vec3), built_at: wp.array(dtype=wp.vec3), skin: float, slot: int,
+                largest: wp.array(dtype=float), hits: wp.array(dtype=wp.int32)):
+    """hits[slot] = how many particles moved at least (skin - the largest move): two or more means the two largest
+    moves add up to the skin, so a pair the list left out may have closed in to within the kernel radius."""
+    i = wp.tid()
+    if wp.length(x[i] - built_at[i]) >= skin - largest[slot]:
+        wp.atomic_add(hits, slot, 1)
 
 
 @wp.kernel

@@ -6,8 +6,9 @@ so no neighbour is ever dropped. The list holds every pair within radius = (kern
 `update` builds it again only when a particle could have moved, with the step's reach, half the skin (times
 SKIN_MARGIN) since: until then every pair within the kernel radius is still in it (kernels filter by distance).
 The reach (|v| + a dt) dt does not bound every move inside a step (collisions, the pressure's correction), so `check`
-runs where the step's kernels use the list at new positions and flags any particle half the skin or more from where
-the list was built; the solver then takes the step again with a new list (mps_warp/solver.py).
+runs where the step's kernels use the list at new positions and flags the list as outrun when the two largest moves
+since it was built add up to the skin (only then can a pair it left out have closed in to the kernel radius); the
+solver then takes the step again with a new list (mps_warp/solver.py).
 Kernels always index `[m, i]`; the memory layout behind it is a per-device policy (`column_array`).
 """
 
@@ -23,6 +24,7 @@ from .kernels import neighbours as nk
 # The list is built again once a particle could have used this share of half the skin (the rest is left for the
 # step's pressure correction, which the reach |v| dt + a dt^2 does not bound).
 SKIN_MARGIN = 0.9
+CHECKS = 2  # `check`s a step may make (the solver's: after the collision or predictor, after the corrector)
 
 
 def column_array(capacity: int, count: int, dtype, device) -> wp.array:
@@ -46,8 +48,8 @@ class NeighbourList:
         """skin: how much of `radius` is skin (m); reuse: keep the list from update to update while it holds (else
         build it at every update)."""
         self.radius = float(radius)
-        self.limit = 0.5 * float(skin)  # how far a particle may be from where the list was built
-        self.half_skin = SKIN_MARGIN * self.limit if reuse else 0.0
+        self.skin = float(skin)
+        self.half_skin = 0.5 * SKIN_MARGIN * self.skin if reuse else 0.0
         self.device = device
         dims = [max(1, int(math.ceil((upper[d] - lower[d]) / radius)) + 1) for d in range(2)]
         self.grid = wp.HashGrid(dims[0], dims[1], 1, device=device)
@@ -59,7 +61,10 @@ class NeighbourList:
         self.built_at = wp.zeros(count, dtype=wp.vec3, device=device)  # the positions of the last build
         self.stale = wp.full(1, 1, dtype=wp.int32, device=device)  # 1: build at the next update
         self.builds = wp.zeros(1, dtype=wp.int32, device=device)  # how many times the list was built
-        self.outrun = wp.zeros(1, dtype=wp.int32, device=device)  # 1: a particle went `limit` or more this step
+        # per check of a step (CHECKS of them): the largest move since the build among those of half the skin or
+        # more, and how many particles moved at least the skin less that (`check`)
+        self.moved = wp.zeros(CHECKS, dtype=float, device=device)
+        self.hits = wp.zeros(CHECKS, dtype=wp.int32, device=device)
 
     @property
     def capacity(self) -> int:
@@ -88,7 +93,8 @@ class NeighbourList:
         was invalidated. The hash grid is built every step: its build holds a copy from host memory, which a
         conditional graph node may not (CUDA)."""
         self._grid(x)
-        self.outrun.zero_()
+        self.moved.zero_()
+        self.hits.zero_()
         if self.half_skin > 0.0:
             wp.launch(nk.list_is_stale, dim=x.shape[0], device=self.device,
                       inputs=[x, v, self.built_at, float(dt), float(acceleration), self.half_skin, self.stale])
@@ -107,11 +113,17 @@ class NeighbourList:
         wp.copy(self.built_at, x)
         wp.launch(nk.count_build, dim=1, device=self.device, inputs=[self.builds, self.stale])
 
-    def check(self, x: wp.array) -> None:
-        """Flag `outrun` if a particle at x is `limit` (half the skin) or more from where the list was built
-        (capturable; the flag is cleared by `update`)."""
-        wp.launch(nk.list_outrun, dim=x.shape[0], device=self.device, inputs=[x, self.built_at, self.limit,
-                                                                               self.outrun])
+    def check(self, x: wp.array, slot: int) -> None:
+        """Check `slot` of the step (capturable; cleared by `update`): at positions x, do the two largest moves since
+        the build add up to the skin? `outrun` reads the answer from the read-back `hits`."""
+        n, d = x.shape[0], self.device
+        wp.launch(nk.moved_max, dim=n, device=d, inputs=[x, self.built_at, 0.5 * self.skin, slot, self.moved])
+        wp.launch(nk.moved_pairs, dim=n, device=d, inputs=[x, self.built_at, self.skin, slot, self.moved, self.hits])
+
+    @staticmethod
+    def outrun(hits: np.ndarray) -> bool:
+        """From a host copy of `hits`: did a check of the step find the list outrun?"""
+        return bool((np.asarray(hits) >= 2).any())
 
     def invalidate(self) -> None:
         """Build the list at the next update (the particles were renumbered, or the storage is new)."""

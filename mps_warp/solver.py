@@ -262,7 +262,7 @@ class Solver:
         r.add("counts", self.counts)
         r.add("speed2", self.speed2)
         r.add("most", self.nlist.most)
-        r.add("outrun", self.nlist.outrun)
+        r.add("moved_hits", self.nlist.hits)
         r.add("cg_flags", self.pressure.cg.flags)
         r.add("cg_dots", self.pressure.cg.dots)
         if self.case.gauge:
@@ -360,7 +360,7 @@ class Solver:
         s = self.state
         self._launch(ik.predict, [s.kind, self.acc, self.frame_gravity(self.time + 0.5 * dt), dt, s.x, s.v])
         if not self.case.collision.enabled:
-            self.nlist.check(s.x)  # the positions the density, surface, PPE and gradient read the list at
+            self.nlist.check(s.x, 0)  # the positions the density, surface, PPE and gradient read the list at
 
     def frame_gravity(self, t: float) -> wp.vec3:
         """Gravity in the tank's frame: g, minus the acceleration of a swaying tank (tank.sway_amplitude)."""
@@ -403,7 +403,7 @@ class Solver:
                                             CORRECTIONS[self.case.mps.gradient_correction], s.surface,
                                             self.repulsion_cap, self.grad])
         self._launch(ik.correct, [s.kind, self.grad, self.case.physics.density, dt, s.x, s.v])
-        self.nlist.check(s.x)  # the positions shifting reads the list at
+        self.nlist.check(s.x, 1)  # the positions shifting reads the list at
 
     def shifting(self, dt):
         s, nl, L, c = self.state, self.nlist, self.lattice, self.case.shifting
@@ -419,7 +419,7 @@ class Solver:
         self._launch(ik.collision_impulse, [s.x, s.v, s.kind, nl.neighbours, nl.count,
                                             c.distance * self.case.spacing, c.restitution, self.dv])
         self._launch(ik.apply_collision, [s.kind, self.dv, dt, s.x, s.v])
-        self.nlist.check(s.x)  # the positions the density, surface, PPE and gradient read the list at
+        self.nlist.check(s.x, 0)  # the positions the density, surface, PPE and gradient read the list at
 
     def health(self, dt):
         s = self.state
@@ -462,10 +462,10 @@ class Solver:
         self._run_stages(dt)
         values = self.readback.fetch()
         most = int(values["most"][0])
-        if not self.nlist.fits(most) or values["outrun"][0]:
-            # A particle has more neighbours than the list holds (grow it), or went half the skin from where the
-            # list was built (build it anew): take the step again from the saved state with a new list, built at
-            # the step's start positions.
+        if not self.nlist.fits(most) or self.nlist.outrun(values["moved_hits"]):
+            # A particle has more neighbours than the list holds (grow it), or two particles moved the skin together
+            # since the list was built (build it anew): take the step again from the saved state with a new list,
+            # built at the step's start positions.
             self.restore_last_good()
             self._stepping = True
             if not self.nlist.fits(most):
@@ -480,12 +480,12 @@ class Solver:
                 raise SimulationError(f"{where}: the neighbour list outgrew its new capacity "
                                       f"({self.nlist.capacity}) on the retaken step", step=self.step_count + 1,
                                       time=self.time)
-            if values["outrun"][0]:
+            if self.nlist.outrun(values["moved_hits"]):
                 skin = self.case.mps.neighbour_skin
                 raise SimulationError(
-                    f"{where}: a particle moved half the neighbour skin ({0.5 * skin:g} l0) or more within one "
-                    f"step, with the list built at the step's start (a collision or the pressure's correction "
-                    f"moved it further than its speed says); lower time.dt or raise mps.neighbour_skin",
+                    f"{where}: two particles moved the neighbour skin ({skin:g} l0) between them within one step, "
+                    f"with the list built at the step's start (a collision or the pressure's correction moved them "
+                    f"further than their speed says); lower time.dt or raise mps.neighbour_skin",
                     step=self.step_count + 1, time=self.time)
         self.time += dt
         self.step_count += 1

@@ -74,3 +74,19 @@ def test_deep_water_with_a_small_density_radius_is_warned(tmp_path, capsys, over
     assert ("70 spacings deep" in out and "blew up" in out) == warned
     shallow = ["check", write(tmp_path, MINIMAL)]
     assert main(shallow) == 0 and "warning" not in capsys.readouterr().out
+
+
+def test_readme_default_case_runs_to_its_end(tmp_path, capsys):
+    """README's first command, `mps-warp run cases/dam_break.toml`, runs the default case to its end time (0.5 s;
+    test_dam_break stops at T = 2.6, 0.26 s). On 2026-12-16 a step check too strict stopped it at t = 0.266 s, with
+    every test passing: this is the test that would have caught it. VTK off (pyvista may be absent; it writes on a
+    worker thread anyway)."""
+    import h5py
+
+    from conftest import CASES
+
+    out = tmp_path / "dam_break"
+    assert main(["run", f"{CASES}/dam_break.toml", "--out", str(out), "--no-progress", "--set", "output.vtk=false"]) == 0
+    with h5py.File(out / "results.h5", "r") as f:
+        assert f.attrs["status"] == "complete"
+        assert abs(f["steps/time"][-1] - 0.5) < 1e-9

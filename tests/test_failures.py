@@ -40,15 +40,16 @@ def test_non_finite_velocity_is_diagnosed(device):
 
 
 def test_runaway_velocity_stops_the_step_that_outruns_the_list(device):
-    """A particle given 10 m/s upwards (1 l0 per step, 4 x half the skin) between steps: the host's check before the
-    step does not know its speed yet, so the step's own check (mps_warp/neighbours.py `check`) finds it half the skin
-    from where the list was built, the step is taken again with a new list, and that still outruns it: the run
-    stops with the last good state (before 2026-12-16 that step went through with an incomplete list)."""
+    """A particle given 10 m/s upwards (1 l0 per step, 2 x the skin) between steps: the host's check before the step
+    does not know its speed yet, so the step's own check (mps_warp/neighbours.py `check`) finds it and any other
+    particle moved the skin between them since the list was built, the step is taken again with a new list, and that
+    still outruns it: the run stops with the last good state (before 2026-12-16 that step went through with an
+    incomplete list)."""
     s = _solver(device)
     s.step()
     i = int(np.flatnonzero(s.particles.kind == FLUID)[50])
     _set_particle(s, "v", i, [0.0, 10.0, 0.0])
-    with pytest.raises(SimulationError, match="moved half the neighbour skin .* or more within one step"):
+    with pytest.raises(SimulationError, match="two particles moved the neighbour skin .* between them within one step"):
         s.step()
     assert s.retaken_steps == 1 and s.step_count == 1
 

@@ -1,8 +1,8 @@
 """The neighbour list kept from step to step (mps_warp/neighbours.py, `mps.reuse_neighbours`): it is built again
 only when a particle could have used (most of) half the skin, and until then it still holds every pair within the
 kernel radius, at the start of each step and at its end, checked against all pairs by brute force. Inside a step the
-list's own check (half the skin from where it was built) guards the positions the kernels read it at; a step that
-outruns it is taken again with a new list."""
+list's own check (do the two largest moves since the build add up to the skin?) guards the positions the kernels
+read it at; a step that outruns it is taken again with a new list."""
 
 import os
 
@@ -47,8 +47,8 @@ def test_kept_list_holds_every_pair_within_the_radius(device):
 
 def test_a_list_outrun_inside_a_step_makes_the_step_be_taken_again(device):
     """With the check before each step switched off (the list never counts as stale), the check where the step's
-    kernels read the list catches every particle half the skin from where the list was built: the step is taken
-    again with a new list, and the list still holds every pair at the start and the end of every step."""
+    kernels read the list catches the moves that add up to the skin: the step is taken again with a new list, and
+    the list still holds every pair at the start and the end of every step."""
     s = Solver(load_case(os.path.join(CASES, "dam_break.toml"), DAM), device)
     s.nlist.half_skin = 1.0e9  # never stale before a step
     radius = s.list_radius - s.case.mps.neighbour_skin * s.case.spacing
@@ -92,3 +92,24 @@ def test_kept_list_gives_the_same_run_as_one_built_every_step(device):
     print(f"\ndam break on {device}: kept list against one built every step after 40 steps: max |dx| = "
           f"{difference:.2e} l0 ({kept} builds against {every})")
     assert difference < 1e-3
+
+
+def test_outrun_needs_two_moves_that_add_up_to_the_skin(device):
+    """A pair the list left out was at least radius apart at the build: it can come within the kernel radius only if
+    the two particles' moves add up to the skin. One particle alone moving 0.6 of the skin is not enough; a second
+    moving 0.45 of it is."""
+    s = Solver(load_case(os.path.join(CASES, "hydrostatic.toml"), ["output.vtk=false"]), device)
+    s.step()
+    nl, skin = s.nlist, s.case.mps.neighbour_skin * s.case.spacing
+    fluid = np.nonzero(s.state.kind.numpy() == 0)[0]
+    x = s.state.x.numpy()
+    built = nl.built_at.numpy()
+    x[:] = built
+    x[fluid[10], 0] += 0.6 * skin
+    nl.moved.zero_()
+    nl.hits.zero_()
+    nl.check(wp.array(x, dtype=wp.vec3, device=s.device), 0)
+    assert not nl.outrun(nl.hits.numpy())
+    x[fluid[200], 1] += 0.45 * skin
+    nl.check(wp.array(x, dtype=wp.vec3, device=s.device), 1)
+    assert nl.outrun(nl.hits.numpy()) and nl.hits.numpy()[1] == 2
