@@ -36,6 +36,12 @@ def build_neighbour_list(
         wp.atomic_max(most, 0, n)
 
 
+@wp.func
+def moved(i: int, x: wp.array(dtype=wp.vec3), built_at: wp.array(dtype=wp.vec3)) -> float:
+    """How far particle i is from where it was when the list was built (the same value in every check)."""
+    return wp.length(x[i] - built_at[i])
+
+
 @wp.kernel
 def list_is_stale(
     x: wp.array(dtype=wp.vec3),
@@ -50,7 +56,7 @@ def list_is_stale(
     come within the kernel radius of a particle the list left out: |x - built_at| + (|v| + a dt) dt >= half the
     skin (two particles close in on each other by at most the sum of their moves). Never clears the flag."""
     i = wp.tid()
-    if wp.length(x[i] - built_at[i]) + (wp.length(v[i]) + acceleration * dt) * dt >= half_skin:
+    if moved(i, x, built_at) + (wp.length(v[i]) + acceleration * dt) * dt >= half_skin:
         stale[0] = 1
 
 
@@ -60,7 +66,7 @@ def moved_max(x: wp.array(dtype=wp.vec3), built_at: wp.array(dtype=wp.vec3), hal
     """largest[slot] = the largest move since the list was built among particles that moved half the skin or more
     (only those touch it: two particles can close in by the skin only if one of them moved half of it)."""
     i = wp.tid()
-    d = wp.length(x[i] - built_at[i])
+    d = moved(i, x, built_at)
     if d >= half_skin:
         wp.atomic_max(largest, slot, d)
 
@@ -71,7 +77,7 @@ def moved_pairs(x: wp.array(dtype=wp.vec3), built_at: wp.array(dtype=wp.vec3), s
     """hits[slot] = how many particles moved at least (skin - the largest move): two or more means the two largest
     moves add up to the skin, so a pair the list left out may have closed in to within the kernel radius."""
     i = wp.tid()
-    if wp.length(x[i] - built_at[i]) >= skin - largest[slot]:
+    if moved(i, x, built_at) >= skin - largest[slot]:
         wp.atomic_add(hits, slot, 1)
 
 

@@ -53,7 +53,7 @@ from .pressure import PressureSolver
 from .readback import Readback
 from .state import ParticleState
 from .timestep import adaptive_dt, check_time_step
-from .upload import StepValues
+from .upload import PADDLE_SLOT, StepValues, body_slot
 from .wavemaker import paddle_motion, still_water_depth
 
 # Gauges: the water's top is the highest fluid particle within GAUGE_HALF_WIDTH spacings of the gauge whose number
@@ -65,16 +65,11 @@ GAUGE_MIN_DENSITY = 0.5
 # Stages that run on the host and are never captured (none since 2026-12-16: the paddle's and the bodies' per-step
 # values reach the kernels through mps_warp/upload.py).
 HOST_STAGES: tuple[str, ...] = ()
-# mps_warp/upload.py's slots: the paddle's offset and velocity, then two per body.
-PADDLE_SLOT = 0
-
-
-def body_slot(k: int) -> int:
-    return 2 + 2 * k
 # Launch policy switch (benchmarks turn it off to compare: bench/bench_step.py --no-capture).
 CAPTURE_STEP = True
-# Launch policy of the health check: this many threads, each over a strided share of the particles (not yet measured
-# on a GPU; the kernel with one thread and a contended float atomic per particle cost 247 us a step on the H200).
+# Launch policy of the health check: this many threads, each over a strided share of the particles (measured 52.5 us
+# launched plainly on the H100 paper tank, 2026-12-16; one thread and a contended float atomic per particle cost 247 us
+# a step on the H200).
 HEALTH_THREADS = 4096
 WEIGHT_KINDS = {"non_singular": 0, "original": 1}
 GRADIENTS = {"symmetric": ok.GRADIENT_SYMMETRIC, "minimum": ok.GRADIENT_MINIMUM,
@@ -167,6 +162,9 @@ class Solver:
                                        lower=grid_lower, upper=grid_upper)
         self.gravity = wp.vec3(*case.physics.gravity, 0.0)
         self.g = float(math.hypot(*case.physics.gravity))
+        # the largest acceleration of the tank's frame gravity: g plus a swaying tank's (frame_gravity)
+        sway = case.tank.sway_amplitude * (2 * math.pi / case.tank.sway_period) ** 2 if case.tank.sway_amplitude else 0
+        self.largest_acceleration = self.g + sway
         zeros3 = lambda: wp.zeros(count, dtype=wp.vec3, device=self.device)  # noqa: E731
         self.acc = zeros3()  # viscous acceleration (stays zero without viscosity)
         self.grad = zeros3()
@@ -345,10 +343,7 @@ class Solver:
 
     def neighbours(self, dt):
         # the hash grid every step, the list only when stale; its capacity is checked after the step (step())
-        tank = self.case.tank
-        acceleration = self.g + tank.sway_amplitude * (2 * math.pi / tank.sway_period) ** 2 if tank.sway_amplitude \
-            else self.g
-        self.nlist.update(self.state.x, self.state.v, dt, acceleration)
+        self.nlist.update(self.state.x, self.state.v, dt, self.largest_acceleration)
 
     def viscosity(self, dt):
         s, nl, L = self.state, self.nlist, self.lattice
