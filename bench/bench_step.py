@@ -19,6 +19,7 @@ import shutil
 import tempfile
 import time
 
+import numpy as np
 import warp as wp
 
 import mps_warp
@@ -123,6 +124,24 @@ def graphs_only_ms(s, steps: int) -> float | None:
     return (time.perf_counter() - t0) / steps * 1e3
 
 
+def launch_host_us(s, repeats: int = 20) -> float | None:
+    """Microseconds the host spends in one wp.capture_launch of the step's graph(s) with the device idle (the
+    median of `repeats`): the part of a launch on the run's critical path, since the host waits for each step's
+    read-back before it launches the next."""
+    graphs = [held[1] for _, held in sorted(s._graphs.items())]
+    if not graphs:
+        return None
+    times = []
+    for _ in range(repeats):
+        wp.synchronize_device(s.device)
+        t0 = time.perf_counter()
+        for g in graphs:
+            wp.capture_launch(g)
+        times.append(time.perf_counter() - t0)
+    wp.synchronize_device(s.device)
+    return float(np.median(times)) * 1e6
+
+
 def output_per_step(s, case, frames: int = 3) -> float:
     """Seconds per step the run's output costs the stepping thread at the case's frame rate: a frame (device copy,
     results.h5, body snapshots; VTK, where pyvista is installed, goes to a worker thread) spread over the steps
@@ -194,6 +213,8 @@ def main(argv=None):
             print(f"{label}: the step's {len(solver._graphs)} captured graphs replayed back to back: {gpu:.3f} ms per "
                   f"step; the full step {total * 1e3:.3f} ms (host share {100 * (1 - gpu / (total * 1e3)):.0f} %)",
                   flush=True)
+            print(f"{label}: the host's time in one launch of the step's graphs, the device idle: "
+                  f"{launch_host_us(solver):.1f} us", flush=True)
     if args.table:
         with open(args.table, "a") as f:
             f.write("\n".join(rows) + "\n")

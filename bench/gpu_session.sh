@@ -42,7 +42,7 @@ for what in "$@"; do
                --set ppe.preconditioner=$pc 2>&1 | grep '^|' | sed "s/wave_tank/wave_tank ($pc)/" | tee -a "$OUT/bench_cuda.txt"
            done ;;
     probe_mg) timeout 150 python3 bench/bench_step.py --device cuda --case cases/wave_tank.toml --steps 30 --warmup 5 \
-               2>&1 | grep '^|\|replayed' | sed "s/wave_tank/wave_tank (multigrid)/" | tee -a "$OUT/bench_cuda.txt" ;;
+               2>&1 | grep '^|\|replayed\|one launch' | sed "s/wave_tank/wave_tank (multigrid)/" | tee -a "$OUT/bench_cuda.txt" ;;
     probe_solve) timeout 150 python3 bench/bench_step.py --device cuda --case cases/wave_tank.toml --steps 30 --warmup 5 \
                --no-step-capture 2>&1 | grep '^|' | sed "s/wave_tank/wave_tank (multigrid)/" | tee -a "$OUT/bench_cuda.txt" ;;
     capture_check) timeout 300 python3 bench/capture_check.py --case cases/rolling_box.toml --device cuda --steps 1000 \
@@ -64,7 +64,7 @@ for what in "$@"; do
              2>&1 | grep '^|' | tee -a "$OUT/bench_cuda.txt" ;;
     latency) timeout 120 python3 bench/bench_latency.py --device cuda 2>&1 | grep -v Warning | tee -a "$OUT/latency.txt" ;;
     rollstep) timeout 150 python3 bench/bench_step.py --device cuda --case cases/rolling_box.toml --steps 30 --warmup 5 \
-               2>&1 | grep '^|\|replayed' | tee -a "$OUT/bench_cuda.txt" ;;
+               2>&1 | grep '^|\|replayed\|one launch' | tee -a "$OUT/bench_cuda.txt" ;;
     wave)    run_case wave_tank cases/wave_tank.toml 590 ;;
     capped)  run_case wave_tank_capped cases/wave_tank.toml 590 "--set mps.gradient=capped" ;;
     rolling) run_case rolling_box cases/rolling_box.toml 590

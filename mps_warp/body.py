@@ -178,6 +178,10 @@ class RigidBody:
         self.mass = geometry.mass
         self.inertia = geometry.inertia
         self.modes = tuple(getattr(spec, d) for d in DOFS)
+        self._free = np.array(self.modes) == "free"
+        # the outline's farthest point from the cog (m): the solver's wall check skips the outline while the cog is
+        # farther than this from every wall
+        self.reach = float(np.sqrt(((geometry.polygon - geometry.cog) ** 2).sum(axis=1)).max())
         self.amplitude = np.array([spec.amplitude[0], spec.amplitude[1], math.radians(spec.amplitude[2])])
         self.period = float(spec.period)
         self.q0 = np.array([geometry.cog[0], geometry.cog[1], geometry.angle])
@@ -241,7 +245,7 @@ class RigidBody:
         for d, mode in enumerate(self.modes):
             if mode == "free":
                 self.u[d] += dt * accel[d]
-        self.velocity = np.where(np.array(self.modes) == "free", 0.5 * (before + self.u), before)
+        self.velocity = np.where(self._free, 0.5 * (before + self.u), before)
 
     def state(self) -> dict:
         return {"q": self.q.tolist(), "u": self.u.tolist(), "velocity": self.velocity.tolist(),

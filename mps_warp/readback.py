@@ -18,11 +18,11 @@ class Readback:
     def add(self, name: str, array: wp.array) -> None:
         """Read `array` at every fetch (the same array object: its memory must not be reallocated)."""
         host = wp.empty(array.shape, dtype=array.dtype, device="cpu", pinned=self.device.is_cuda)
-        self._arrays[name] = (array, host)
+        self._arrays[name] = (array, host, host.numpy())  # the numpy view of the host memory, made once
 
     def fetch(self) -> dict[str, np.ndarray]:
         """Copies of the registered arrays' current values (they stay valid after the next fetch)."""
-        for array, host in self._arrays.values():
+        for array, host, _ in self._arrays.values():
             wp.copy(host, array)
         wp.synchronize_device(self.device)
-        return {name: host.numpy().copy() for name, (_, host) in self._arrays.items()}
+        return {name: view.copy() for name, (_, _, view) in self._arrays.items()}

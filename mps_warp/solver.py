@@ -652,9 +652,13 @@ class Solver:
 
     def _check_body_clear(self, b, where: str) -> None:
         """Stop when a body's outline comes within a spacing of the tank's bottom or side walls: contact between
-        a body and a wall is not modelled (the beach is not checked)."""
-        outline = b.outline()
+        a body and a wall is not modelled (the beach is not checked). The outline is computed only when the cog is
+        within the body's reach of a wall plus a spacing (it is read every step, on the run's critical path)."""
         l0, tank = self.case.spacing, self.case.tank
+        x, y = b.q[0], b.q[1]
+        if min(y, x, tank.width - x) >= b.reach + l0:
+            return
+        outline = b.outline()
         gaps = {"bottom": outline[:, 1].min(), "left wall": outline[:, 0].min(),
                 "right wall": tank.width - outline[:, 0].max()}
         wall, gap = min(gaps.items(), key=lambda item: item[1])

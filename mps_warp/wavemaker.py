@@ -57,14 +57,41 @@ class SeriesMotion:
 
 
 class RegularMotion:
+    """The paddle of a regular wave, X(t) = r(t) (S/2) sin(omega t + phase) (PistonWave), for one time at a time.
+
+    The solver asks for X and dX/dt twice a step on the run's critical path (the device waits): PistonWave's array
+    methods solve the dispersion relation again for the stroke on every call (20-25 us; measured on the CPU, about 3x
+    that on the GPU machine's host). These scalar versions keep the constants and repeat the array methods'
+    operations in the same order with numpy's scalar functions, so they give the same numbers bit for bit
+    (tests/test_waves.py)."""
+
     def __init__(self, wave: PistonWave):
         self.wave = wave
+        self._stroke = float(wave.stroke)
+        self._omega = float(wave.omega)
+        self._phase = float(wave.phase)
+        self._ramp_time = float(wave.ramp_periods * wave.period)
+
+    def _ramp(self, t: float) -> tuple[float, float]:
+        """r(t) and dr/dt, as PistonWave.ramp."""
+        tr = self._ramp_time
+        if tr <= 0:
+            return 1.0, 0.0
+        if t >= tr:
+            return 1.0, 0.0
+        if t > 0:
+            return float(0.5 * (1 - np.cos(np.pi * t / tr))), float(0.5 * np.pi / tr * np.sin(np.pi * t / tr))
+        return 0.0, 0.0
 
     def position(self, t: float) -> float:
-        return float(self.wave.position(t))
+        r, _ = self._ramp(t)
+        return float(r * 0.5 * self._stroke * np.sin(self._omega * t + self._phase))
 
     def velocity(self, t: float) -> float:
-        return float(self.wave.velocity(t))
+        r, dr = self._ramp(t)
+        a = 0.5 * self._stroke
+        w, arg = self._omega, self._omega * t + self._phase
+        return float(dr * a * np.sin(arg) + r * a * w * np.cos(arg))
 
     def reach(self) -> float:
         """The farthest the paddle goes behind its rest position [m]: half the stroke."""

@@ -67,6 +67,22 @@ def test_paddle_kinematics_and_ramp():
     assert from_length.period == pytest.approx(0.8, rel=1e-10)
 
 
+@pytest.mark.parametrize("ramp_periods,phase", [(2.0, 0.0), (0.0, 0.3), (1.5, -1.0)])
+def test_solver_paddle_is_the_wave_bit_for_bit(ramp_periods, phase):
+    # the solver's scalar paddle (mps_warp/wavemaker.py, kept off the dispersion solve) must be PistonWave's X and dX/dt
+    # exactly, before, inside and after the ramp, at the paper's step times and at the ramp's ends
+    from mps_warp.wavemaker import RegularMotion
+
+    wave = PistonWave(0.029, 0.8, 0.9, G, ramp_periods, phase)
+    motion = RegularMotion(wave)
+    t = np.concatenate([np.linspace(-0.1, 4.0, 4001), np.arange(0, 5000) * 0.0004, [0.0, ramp_periods * 0.8]])
+    position = np.array([motion.position(float(s)) for s in t])
+    velocity = np.array([motion.velocity(float(s)) for s in t])
+    np.testing.assert_array_equal(position, wave.position(t))
+    np.testing.assert_array_equal(velocity, wave.velocity(t))
+    assert np.abs(velocity).max() > 0.05  # the wave moves the paddle (0.5 S omega = 0.057 m/s)
+
+
 def test_complete_linear_solution_far_field_volume_and_rest():
     """waves.piston_elevation, the complete linear solution of a ramped piston (the report's reference): far from the
     paddle and after the ramp it is the progressive wave; at every time the water it lifts is the volume the paddle

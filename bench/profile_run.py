@@ -1,0 +1,111 @@
+"""Where a run's wall time goes, step by step, with the run loop as `mps-warp run` drives it.
+
+    python bench/profile_run.py cases/rolling_box.toml --device cuda --end 1.0
+    python bench/profile_run.py cases/dam_break.toml --device cpu --end 0.02
+
+bench_step.py times `Solver.step` in a tight loop at the start of a run; a real run also writes frames and
+results.h5 rows, meets list builds as the water moves, and its host work sits between the device's steps. This
+script runs `run_case` itself (output.vtk off: the GPU machine has no pyvista) with the host-side pieces of the loop
+timed (wrappers on the solver's and the output's methods, nothing changed inside them) and prints milliseconds per
+step for each, plus the list's builds, the retaken steps and the CG iterations. `wait` is the read-back's
+synchronisation: the device's remaining work after the host has launched the step. Everything else is host time on
+the run's critical path (the host waits for the step's diagnostics before it can prepare the next step).
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import tempfile
+import time
+
+import h5py
+import numpy as np
+import warp as wp
+
+from mps_warp.case import load_case
+from mps_warp.output import RunOutput
+from mps_warp.readback import Readback
+from mps_warp.simulation import run_case
+from mps_warp.solver import Solver
+
+PIECES = [  # (label, class, method)
+    ("next_dt + last-good bookkeeping", Solver, "next_dt"),
+    ("", Solver, "_save_last_good"),
+    ("prepare (paddle, bodies' drift)", Solver, "_prepare"),
+    ("launch (graph or kernels)", Solver, "_run_stages"),
+    ("wait (read-back: copies + synchronise)", Readback, "fetch"),
+    ("check + bodies' kick", Solver, "_check"),
+    ("record a step's row", RunOutput, "record_step"),
+    ("write a frame", RunOutput, "write_frame"),
+]
+
+
+def timed(seconds: dict, key: str, fn):
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        t0 = time.perf_counter()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            seconds[key] = seconds.get(key, 0.0) + time.perf_counter() - t0
+    return wrapper
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser()
+    p.add_argument("case")
+    p.add_argument("--device", default="cpu")
+    p.add_argument("--end", type=float, default=1.0, help="simulated seconds (time.end)")
+    p.add_argument("--set", dest="overrides", action="append", default=[])
+    args = p.parse_args(argv)
+    case = load_case(args.case, args.overrides + [f"time.end={args.end}", "output.vtk=false"])
+    seconds: dict = {}
+    originals = []
+    for _, cls, name in PIECES:
+        fn = getattr(cls, name)
+        originals.append((cls, name, fn))
+        # _run_stages is also called inside fetch's step when a step is retaken: counted where it runs
+        setattr(cls, name, timed(seconds, f"{cls.__name__}.{name}", fn))
+    seen = {}
+    original_step = Solver.step
+
+    def step(self):
+        seen["solver"] = self
+        return original_step(self)
+
+    Solver.step = timed(seconds, "Solver.step", step)
+    try:
+        with tempfile.TemporaryDirectory(prefix="profile_run_") as folder:
+            summary = run_case(case, args.device, folder, progress=False, log=lambda *a: None)
+            with h5py.File(f"{folder}/results.h5", "r") as f:
+                iterations = np.asarray(f["steps/cg_iterations"])
+    finally:
+        Solver.step = original_step
+        for cls, name, fn in originals:
+            setattr(cls, name, fn)
+    solver = seen["solver"]
+    steps = summary.steps
+    per = {k: v / steps * 1e3 for k, v in seconds.items()}
+    device = wp.get_device(args.device)
+    card = device.name if device.is_cuda else "CPU (1 thread)"
+    print(f"{case.case.name} on {card}, warp {wp.config.version}: {solver.particles.count:,} particles, {steps:,} "
+          f"steps to t = {summary.simulated_time:g} s in {summary.wall_time:.2f} s: "
+          f"{summary.wall_time / steps * 1e3:.3f} ms a step")
+    print(f"  CG iterations a step {iterations.mean():.2f}; the list built {int(solver.nlist.builds.numpy()[0])} "
+          f"times; steps retaken {solver.retaken_steps}")
+    per["Solver._run_stages"] = per.get("Solver._run_stages", 0.0) - per.get("Solver._prepare", 0.0)  # it calls it
+    inside = 0.0
+    for label, cls, name in PIECES:
+        key = f"{cls.__name__}.{name}"
+        if cls is Solver or cls is Readback:
+            inside += per.get(key, 0.0)
+        print(f"  {label or '  (last-good bookkeeping)':<42} {per.get(key, 0.0):8.3f} ms a step")
+    print(f"  {'rest of Solver.step':<42} {per['Solver.step'] - inside:8.3f} ms a step")
+    loop = summary.wall_time / steps * 1e3 - per["Solver.step"] - per.get("RunOutput.record_step", 0.0) \
+        - per.get("RunOutput.write_frame", 0.0)
+    print(f"  {'rest of the run loop':<42} {loop:8.3f} ms a step")
+
+
+if __name__ == "__main__":
+    main()
