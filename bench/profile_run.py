@@ -34,6 +34,8 @@ PIECES = [  # (label, class, method)
     ("", Solver, "_save_last_good"),
     ("prepare (paddle, bodies' drift)", Solver, "_prepare"),
     ("launch (graph or kernels)", Solver, "_run_stages"),
+    ("  of which in _launch_captured", Solver, "_launch_captured"),
+    ("  of which in wp.capture_launch", wp, "capture_launch"),
     ("wait (read-back: copies + synchronise)", Readback, "fetch"),
     ("check + bodies' kick", Solver, "_check"),
     ("record a step's row", RunOutput, "record_step"),
@@ -98,7 +100,7 @@ def main(argv=None):
     inside = 0.0
     for label, cls, name in PIECES:
         key = f"{cls.__name__}.{name}"
-        if cls is Solver or cls is Readback:
+        if (cls is Solver or cls is Readback) and name != "_launch_captured":
             inside += per.get(key, 0.0)
         print(f"  {label or '  (last-good bookkeeping)':<42} {per.get(key, 0.0):8.3f} ms a step")
     print(f"  {'rest of Solver.step':<42} {per['Solver.step'] - inside:8.3f} ms a step")

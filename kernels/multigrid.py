@@ -69,6 +69,23 @@ def weighted_inverse(diag: wp.array(dtype=Any), omega: Any, wd: wp.array(dtype=A
 
 
 @wp.kernel
+def coarse_due(since: wp.array(dtype=wp.int32), every: int, due: wp.array(dtype=wp.int32)):
+    """due = 1 (and the count restarts) once the coarse operators are `every` steps old or were invalidated
+    (since >= every); else due = 0 and they grow a step older."""
+    if since[0] >= every:
+        due[0] = 1
+        since[0] = 1
+    else:
+        due[0] = 0
+        since[0] = since[0] + 1
+
+
+@wp.kernel
+def count_build(builds: wp.array(dtype=wp.int32)):
+    builds[0] = builds[0] + 1
+
+
+@wp.kernel
 def cell_ranges(keys: wp.array(dtype=wp.int32), n: int, cells: int, start: wp.array(dtype=wp.int32),
                 end: wp.array(dtype=wp.int32)):
     """From the sorted keys: the particles of cell c are order[start[c] : end[c]] (start = end = 0 if none)."""

@@ -49,6 +49,9 @@ def write_checkpoint(folder: Path, solver, output, next_frame: float) -> Path:
         f["state/id"] = solver.state.id.numpy()  # the memory order (kernels/reorder.py)
         # where the neighbour list was last built (it is kept from step to step): rebuilt there on restart
         f["state/list_origin"], f.attrs["list_stale"] = solver.nlist.origin()
+        # the multigrid's kept coarse operators (ppe.multigrid_every): a restart takes them up as they are
+        for name, value in solver.pressure.kept_preconditioner().items():
+            f[f"multigrid/{name}"] = value
         output.copy_history(f.create_group("history"))
     os.replace(tmp, path)
     return path
@@ -70,6 +73,8 @@ def read_checkpoint(folder: Path):
         attrs = {k: f.attrs[k] for k in f.attrs}
         state = {name: f[f"state/{name}"][:] for name in STATE_FIELDS + ("id", "list_origin")
                  if f"state/{name}" in f}
+        if "multigrid" in f:
+            state["multigrid"] = {name: f[f"multigrid/{name}"][:] for name in f["multigrid"]}
     return case, attrs, state
 
 
@@ -83,6 +88,8 @@ def load_state(solver, attrs: dict, state: dict) -> None:
                                                     device="cpu"))
     if "list_origin" in state:  # else (a checkpoint from before 2026-12-16) the list is built at the first step
         solver.nlist.restore(state["list_origin"], int(attrs.get("list_stale", 1)))
+    # else (a checkpoint from before ppe.multigrid_every) the coarse operators are built at the first step
+    solver.pressure.restore_preconditioner(state.get("multigrid"))
     solver.step_count = int(attrs["step"])
     solver.time = float(attrs["time"])
     solver.max_speed = float(attrs["max_speed"])

@@ -67,13 +67,35 @@ class PressureSolver:
         self.spacing = case.spacing
         self.multigrid: Multigrid | None = None
         self._use_multigrid = ppe.preconditioner == "multigrid"
+        self.multigrid_every = ppe.multigrid_every
         if self._use_multigrid and lower is not None and upper is not None:
             self.multigrid = self._make_multigrid(count, lower, upper)
         self._graph = None
         self._graph_key = None
 
     def _make_multigrid(self, count: int, lower, upper) -> Multigrid:
-        return Multigrid(count, self.dtype, self.device, lower, upper, self.spacing, self.lattice.re_laplacian)
+        return Multigrid(count, self.dtype, self.device, lower, upper, self.spacing, self.lattice.re_laplacian,
+                         rebuild_every=self.multigrid_every)
+
+    def invalidate_preconditioner(self) -> None:
+        """Build the multigrid's coarse operators at the next assembly (ppe.multigrid_every keeps them otherwise)."""
+        if self.multigrid is not None:
+            self.multigrid.invalidate()
+
+    def kept_preconditioner(self) -> dict:
+        """What a checkpoint needs of the multigrid kept from step to step (host copies); empty if nothing is kept."""
+        if self.multigrid is None or self.multigrid.every == 1:
+            return {}
+        return self.multigrid.kept()
+
+    def restore_preconditioner(self, kept: dict | None) -> None:
+        """Take up a checkpoint's kept multigrid (`kept_preconditioner`); None: build it at the next assembly."""
+        if self.multigrid is None or self.multigrid.every == 1:
+            return
+        if kept:
+            self.multigrid.restore(kept)
+        else:
+            self.multigrid.invalidate()
 
     def _fallback_multigrid(self, state: ParticleState) -> Multigrid:
         """The multigrid over the particles' bounding box, widened (FALLBACK_MARGIN): one host read."""

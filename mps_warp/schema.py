@@ -138,6 +138,12 @@ SECTIONS: dict[str, tuple[str, list[Key]]] = {
            "'multigrid' (aggregation V-cycle over a grid of 2 l0 cells, coarse operators R A P; a few times fewer "
            "iterations, nearly independent of the depth: docs/numerics.md, bench/NOTES.md).",
            choices=("jacobi", "multigrid")),
+        _k("multigrid_every", "int", 10, "Build the multigrid's coarse operators (the cell levels' Galerkin stencils "
+           "and the coarsest inverse) at every so many steps, keeping them in between (the particle level, its "
+           "cells and smoother follow the current operator at every step); 1: every step. A kept coarse cycle "
+           "leaves the preconditioner symmetric positive definite, so the solve converges to the same tolerance; "
+           "measured: +0.8 % CG iterations at 10 on the paper rolling box, +0.6 % on the dam break "
+           "(mps_warp/multigrid.py).", "steps", low=1, high=1000),
         _k("precision", "str", "float64", "Floating-point type of the solve (the particle state is float32).",
            choices=("float64", "float32")),
         _k("air_ghosts", "bool", True, "Count the empty part of a particle's Laplacian support (beyond the free "

@@ -463,6 +463,7 @@ class Solver:
             # built at the step's start positions.
             self.restore_last_good()
             self._stepping = True
+            self.pressure.invalidate_preconditioner()  # the retaken step builds its own coarse operators
             if not self.nlist.fits(most):
                 self.nlist.grow(most)
             else:
@@ -591,6 +592,7 @@ class Solver:
         for b in self.bodies:
             wp.launch(rk.renumber, dim=b.count, device=d, inputs=[b.index, inverse])
         self.nlist.invalidate()  # its indices are the old order's
+        self.pressure.invalidate_preconditioner()  # so are the multigrid's cells
 
     def _save_last_good(self) -> None:
         """The host's state before a step (restore_last_good undoes the step); the device fields are copied by the

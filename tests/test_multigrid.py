@@ -277,3 +277,40 @@ def test_grid_that_misses_particles_still_preconditions(device):
         assert result.converged
         np.testing.assert_allclose(x_cut, x_jacobi, rtol=0, atol=1e-6 * np.abs(x_jacobi).max())
         assert result.iterations <= most, (top, result.iterations, full.iterations, jacobi.iterations)
+
+
+def test_kept_coarse_operators_are_rebuilt_on_schedule_and_keep_the_cycle_spd(device):
+    """ppe.multigrid_every = 4: the coarse operators are built at steps 1, 5, 9 and after an invalidation, and kept
+    bit for bit in between; with kept ones (from an older operator) the V-cycle is still symmetric positive
+    definite, and CG needs at most 10 % more iterations over 40 dam-break steps than with a build at every step
+    (measured 0.6 % at multigrid_every = 10 over 400 steps)."""
+    import os
+
+    from mps_warp.case import load_case
+
+    path = os.path.join(os.path.dirname(__file__), "..", "cases", "dam_break.toml")
+    s = Solver(load_case(path, ["ppe.multigrid_every=4"]), device)
+    mg = s.pressure.multigrid
+    builds, stencils = [], []
+    for _ in range(10):
+        s.step()
+        builds.append(int(mg.coarse_builds.numpy()[0]))
+        stencils.append(mg.cell_stencil.numpy().copy())
+    assert builds == [1, 1, 1, 1, 2, 2, 2, 2, 3, 3]
+    for k in range(1, 10):
+        same = np.array_equal(stencils[k], stencils[k - 1])
+        assert same == (builds[k] == builds[k - 1]), f"step {k + 1}"
+    mg.invalidate()
+    s.step()
+    assert int(mg.coarse_builds.numpy()[0]) == 4
+    s.step()  # the cycle of this step: the particle level's current operator, coarse operators a step older
+    n = s.state.count
+    M = np.stack([apply(mg, e, device) for e in np.eye(n)], axis=1)
+    scale = np.abs(M).max()
+    np.testing.assert_allclose(M, M.T, rtol=0, atol=1e-13 * scale)
+    assert np.linalg.eigvalsh(0.5 * (M + M.T)).min() > 1e-6 * scale
+    iterations = {}
+    for every in (1, 10):
+        run = Solver(load_case(path, [f"ppe.multigrid_every={every}"]), device)
+        iterations[every] = np.mean([run.step().cg_iterations for _ in range(40)])
+    assert iterations[10] <= 1.10 * iterations[1], iterations

@@ -113,6 +113,35 @@ def test_same_steps_twice_are_identical_on_every_device(device):
     assert ra == rb
 
 
+def test_checkpoint_carries_the_kept_multigrid(tmp_path):
+    """The multigrid's coarse operators are kept from step to step (ppe.multigrid_every = 7 here) and a checkpoint
+    holds them: 12 + 12 steps through a checkpoint written between two coarse builds equal 24 straight, bit for bit
+    (without them the restart would build its own at step 13 and differ)."""
+    from mps_warp.case import load_case
+    from mps_warp.checkpoint import load_state, read_checkpoint, write_checkpoint
+    from mps_warp.output import RunOutput
+    from mps_warp.solver import Solver
+
+    case = load_case(CASE, ["output.vtk=false", "ppe.multigrid_every=7"])
+    straight = Solver(case, "cpu")
+    its = [straight.step().cg_iterations for _ in range(24)]
+    assert int(straight.pressure.multigrid.coarse_builds.numpy()[0]) == 4  # steps 1, 8, 15, 22
+    first = Solver(case, "cpu")
+    out = RunOutput(tmp_path, first, "cpu")
+    for _ in range(12):
+        out.record_step(first.step())
+    write_checkpoint(tmp_path, first, out, next_frame=1.0)
+    out.close("running")
+    case2, attrs, state = read_checkpoint(tmp_path)
+    assert set(state["multigrid"]) == {"cell_stencil", "cell_wd", "cell_active", "inverse", "since"}
+    second = Solver(case2, "cpu")
+    load_state(second, attrs, state)
+    rest = [second.step().cg_iterations for _ in range(12)]
+    assert rest == its[12:]
+    for key in ("x", "v", "p"):
+        np.testing.assert_array_equal(getattr(second.state, key).numpy(), getattr(straight.state, key).numpy())
+
+
 def test_checkpoint_carries_the_bodies(tmp_path):
     """A checkpoint holds the bodies' motion (pose, half-step velocity, forces): 30 + 30 steps through a
     checkpoint equal 60 straight, bit for bit, the body's history included."""
