@@ -65,6 +65,33 @@ def dot_tiles_pair(
     wp.tile_store(out, wp.tile_sum(wp.tile_map(wp.mul, ta, tc)), offset=offset + stride + k)
 
 
+@wp.func
+def add_product(z: Any, w: Any, t: Any):
+    return z + w * t
+
+
+@wp.kernel
+def add_scaled_dot_pair(
+    wd: wp.array(dtype=Any),
+    t: wp.array(dtype=Any),
+    z: wp.array(dtype=Any),
+    r: wp.array(dtype=Any),
+    out: wp.array(dtype=Any),
+    offset: int,
+    stride: int,
+):
+    """Block k, over its tile: z += wd t (the V-cycle's last sweep, kernels/multigrid.py `add_scaled`), stored; then
+    out[offset + k] = r.z and out[offset + stride + k] = r.r, as `dot_tiles_pair(r, z, r)` (one pass instead of two)."""
+    k = wp.tid()
+    tz = wp.tile_map(add_product, wp.tile_load(z, shape=DOT_TILE, offset=k * DOT_TILE),
+                     wp.tile_load(wd, shape=DOT_TILE, offset=k * DOT_TILE),
+                     wp.tile_load(t, shape=DOT_TILE, offset=k * DOT_TILE))
+    wp.tile_store(z, tz, offset=k * DOT_TILE)
+    tr = wp.tile_load(r, shape=DOT_TILE, offset=k * DOT_TILE)
+    wp.tile_store(out, wp.tile_sum(wp.tile_map(wp.mul, tr, tz)), offset=offset + k)
+    wp.tile_store(out, wp.tile_sum(wp.tile_map(wp.mul, tr, tr)), offset=offset + stride + k)
+
+
 @wp.kernel
 def sum_tiles(src: wp.array(dtype=Any), src_stride: int, out: wp.array(dtype=Any), offset: int, stride: int):
     """Block (row, k): out[offset + row stride + k] = the sum of the k-th tile of row `row` of src (rows of
@@ -131,6 +158,21 @@ def update_solution_residual(
     alpha = step_length(dots)
     x[i] = x[i] + alpha * p[i]
     r[i] = r[i] - alpha * ap[i]
+
+
+@wp.kernel
+def update_solution_residual_scaled(
+    dots: wp.array(dtype=Any), p: wp.array(dtype=Any), ap: wp.array(dtype=Any), x: wp.array(dtype=Any),
+    r: wp.array(dtype=Any), wd: wp.array(dtype=Any), z: wp.array(dtype=Any),
+):
+    """As `update_solution_residual`, and z = wd r: the first sweep of the multigrid's V-cycle (kernels/multigrid.py
+    `scale_by`) in the same pass."""
+    i = wp.tid()
+    alpha = step_length(dots)
+    x[i] = x[i] + alpha * p[i]
+    ri = r[i] - alpha * ap[i]
+    r[i] = ri
+    z[i] = wd[i] * ri
 
 
 @wp.kernel

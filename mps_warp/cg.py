@@ -64,11 +64,27 @@ class Dot:
         for command in commands:
             command.launch()
 
-    def _record(self, a, b, out, slot: int, c) -> list:
+    def add_then_pair(self, wd: wp.array, t: wp.array, z: wp.array, r: wp.array, out: wp.array, slot: int) -> None:
+        """z += wd t, then out[slot] = r.z and out[slot + 1] = r.r: the V-cycle's last sweep fused into the first
+        pass of the pair (kernels/linalg.py `add_scaled_dot_pair`); the same sums as `self(r, z, out, slot, c=r)`
+        after the sweep, bit for bit."""
+        key = ("add", wd.ptr, t.ptr, z.ptr, r.ptr, out.ptr, slot, r.shape[0])
+        commands = self._recorded.get(key)
+        if commands is None:
+            commands = self._recorded[key] = self._record(r, z, out, slot, r, first=(lk.add_scaled_dot_pair, [wd, t, z, r]))
+        for command in commands:
+            command.launch()
+
+    def _record(self, a, b, out, slot: int, c, first=None) -> list:
+        """The passes; `first` = (kernel, leading inputs) replaces the first pass of a pair (`add_then_pair`)."""
         pairs = 1 if c is None else 2
         last = len(self.blocks) - 1
         dst, offset, stride = (out, slot, 1) if last == 0 else (self.scratch[0], 0, self.strides[0])
-        if c is None:
+        if first is not None:
+            kernel, inputs = first
+            commands = [wp.launch_tiled(kernel, dim=[self.blocks[0]], inputs=[*inputs, dst, offset, stride],
+                                        block_dim=DOT_BLOCK, device=self.device, record_cmd=True)]
+        elif c is None:
             commands = [wp.launch_tiled(lk.dot_tiles, dim=[self.blocks[0]], inputs=[a, b, dst, offset],
                                         block_dim=DOT_BLOCK, device=self.device, record_cmd=True)]
         else:
@@ -139,12 +155,22 @@ class ConjugateGradient:
         A = self._operator
         A.matvec(self.p, self.ap, self.ap, alpha=self._one, beta=self._zero)
         self.dot(self.p, self.ap, self.dots, lk.PAP)
-        if self._m is None:
+        m = self._m
+        if m is None:
             self._launch(lk.update_solution, [self.dots, self.p, self.ap, A.diag, self._x, self.r, self.z])
+            self.dot(self.r, self.z, self.dots, lk.RZ_NEW, c=self.r)  # r.z and r.r
+        elif getattr(m, "split_ends", False):
+            # a cycle that starts with z = wd r and ends with z += wd t (mps_warp/multigrid.py): those two sweeps
+            # ride on the update and on the r.z / r.r pass, two launches and two vector passes fewer, the same
+            # numbers bit for bit
+            self._launch(lk.update_solution_residual_scaled, [self.dots, self.p, self.ap, self._x, self.r, m.wd,
+                                                              self.z])
+            m.apply(self.r, self.z, ends=False)
+            self.dot.add_then_pair(m.wd, m.t, self.z, self.r, self.dots, lk.RZ_NEW)
         else:
             self._launch(lk.update_solution_residual, [self.dots, self.p, self.ap, self._x, self.r])
-            self._m.apply(self.r, self.z)
-        self.dot(self.r, self.z, self.dots, lk.RZ_NEW, c=self.r)  # r.z and r.r
+            m.apply(self.r, self.z)
+            self.dot(self.r, self.z, self.dots, lk.RZ_NEW, c=self.r)  # r.z and r.r
         self._launch(lk.update_direction, [self.dots, self.z, self.p])
         self._launch(lk.advance, [self.dots, self.flags, self._tol2, self.max_iterations], dim=1)
 

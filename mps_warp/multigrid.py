@@ -238,15 +238,20 @@ class Multigrid:
         wp.launch(mk.coarsest_inverse, dim=C.cells, device=d, inputs=[self.factor, self.inverse, self.work])
 
     # -- the V-cycle: z = M r, allocation-free ------------------------------------------------------
-    def apply(self, r: wp.array, z: wp.array) -> None:
-        """z = M r. Launch policy: the cycle's launches are recorded once per (r, z, operator arrays) and
-        replayed (a recorded launch costs 4 us on the CPU against 41 us for wp.launch, warp 1.19.0)."""
+    # The cycle's first launch is z = wd r and its last z += wd t (t = r - A z): with ends=False `apply` leaves both
+    # to the caller, which fuses them into its own passes (mps_warp/cg.py).
+    split_ends = True
+
+    def apply(self, r: wp.array, z: wp.array, ends: bool = True) -> None:
+        """z = M r. ends=False: z holds wd r on entry and the last sweep, z += wd t, is left to the caller. Launch
+        policy: the cycle's launches are recorded once per (r, z, operator arrays) and replayed (a recorded launch
+        costs 4 us on the CPU against 41 us for wp.launch, warp 1.19.0)."""
         A = self._operator
         key = tuple(a.ptr for a in (r, z, A.row, A.row_count, A.coef, A.diag))
         if self._commands is None or self._commands_key != key:
             self._commands = self._record(r, z)
             self._commands_key = key
-        for command in self._commands:
+        for command in self._commands if ends else self._commands[1:-1]:
             command.launch()
 
     def _record(self, r: wp.array, z: wp.array) -> list:

@@ -314,3 +314,27 @@ def test_kept_coarse_operators_are_rebuilt_on_schedule_and_keep_the_cycle_spd(de
         run = Solver(load_case(path, [f"ppe.multigrid_every={every}"]), device)
         iterations[every] = np.mean([run.step().cg_iterations for _ in range(40)])
     assert iterations[10] <= 1.10 * iterations[1], iterations
+
+
+class WholeCycle:
+    """The multigrid through the generic preconditioner path: every sweep of the cycle in its own launch."""
+
+    def __init__(self, mg):
+        self.mg = mg
+
+    def apply(self, r, z):
+        self.mg.apply(r, z)
+
+
+def test_cycle_ends_fused_into_cg_give_the_same_solve(device):
+    """CG fuses the V-cycle's first sweep (z = wd r) into its update and the last (z += wd t) into the r.z / r.r
+    pass (mps_warp/cg.py, `split_ends`): the same iterations and the same solution bit for bit as the cycle run
+    whole (a size over one dot tile, so the fused pass's tile edges and the later passes are exercised)."""
+    s = assembled(DEEP, device)
+    assert s.state.count > 1024
+    mg = multigrid_for(s)
+    assert mg.split_ends
+    x_fused, fused = solve(s, mg)
+    x_whole, whole = solve(s, WholeCycle(mg))
+    assert fused.converged and fused.iterations == whole.iterations > 3
+    np.testing.assert_array_equal(x_fused, x_whole)
