@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import gc
 import tempfile
 import time
 
@@ -77,12 +78,25 @@ def main(argv=None):
         return original_step(self)
 
     Solver.step = timed(seconds, "Solver.step", step)
+    collections = {0: [0, 0.0], 1: [0, 0.0], 2: [0, 0.0]}  # generation: [collections, seconds]
+    started = {}
+
+    def on_gc(phase, info):
+        if phase == "start":
+            started["t"] = time.perf_counter()
+        else:
+            entry = collections[info["generation"]]
+            entry[0] += 1
+            entry[1] += time.perf_counter() - started.pop("t", time.perf_counter())
+
+    gc.callbacks.append(on_gc)
     try:
         with tempfile.TemporaryDirectory(prefix="profile_run_") as folder:
             summary = run_case(case, args.device, folder, progress=False, log=lambda *a: None)
             with h5py.File(f"{folder}/results.h5", "r") as f:
                 iterations = np.asarray(f["steps/cg_iterations"])
     finally:
+        gc.callbacks.remove(on_gc)
         Solver.step = original_step
         for cls, name, fn in originals:
             setattr(cls, name, fn)
@@ -107,6 +121,8 @@ def main(argv=None):
     loop = summary.wall_time / steps * 1e3 - per["Solver.step"] - per.get("RunOutput.record_step", 0.0) \
         - per.get("RunOutput.write_frame", 0.0)
     print(f"  {'rest of the run loop':<42} {loop:8.3f} ms a step")
+    print("  Python's garbage collector, inside the pieces above: " + "; ".join(
+        f"generation {g}: {n} collections, {t / steps * 1e3:.3f} ms a step" for g, (n, t) in collections.items()))
 
 
 if __name__ == "__main__":

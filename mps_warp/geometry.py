@@ -182,7 +182,7 @@ def build_particles(case) -> Particles:
 
 def _build_bodies(case, X, Y, solid, water) -> list:
     """The [[body]] particles; removes from `water` the sites a body covers or comes closer to than l0/2."""
-    from .body import build_body, distance_to_outline
+    from .body import build_body, distance_to_outline, outline
 
     l0 = case.spacing
     tank = case.tank
@@ -196,7 +196,12 @@ def _build_bodies(case, X, Y, solid, water) -> list:
     bodies = []
     solid_points = np.stack([X[solid], Y[solid]], axis=1)
     tree = cKDTree(solid_points) if len(solid_points) else None
+    diagonal = math.hypot(tank.width, tank.height)
     for k, spec in enumerate(case.body):
+        size = np.ptp(outline(spec, f"body[{k}]"), axis=0)
+        if size.max() > diagonal:  # before its particles are laid out: a body this big cannot fit at any angle
+            raise CaseError(f"body[{k}] is {size[0]:.4g} m x {size[1]:.4g} m: it cannot fit in the tank, "
+                            f"{tank.width:g} m x {tank.height:g} m (diagonal {diagonal:.4g} m)")
         b = build_body(spec, k, l0, dummy_layers(case), case.physics.density, from_lattice,
                        case.walls.wall_layers)
         where = f"body[{k}] ({b.name})"
