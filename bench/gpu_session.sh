@@ -20,6 +20,7 @@
 #   bash bench/gpu_session.sh standing # the standing wave's period against linear theory at l0 = 0.01 / 0.005 / 0.0025 m
 #   bash bench/gpu_session.sh latency # one dependent launch in a CUDA graph (bench/bench_latency.py)
 #   bash bench/gpu_session.sh rollstep # the paper rolling box for 30 steps (bench_step.py --case)
+#   bash bench/gpu_session.sh runloop  # the paper rolling box's first second through the run loop, host pieces timed
 #   bash bench/gpu_session.sh study   # error against run time: the paper tank at l0 = 0.02 and 0.01 m, both forms, 8 s
 # The machine has no pyvista and `pip install -e .` does not map mps_warp.kernels there: use the tree as is.
 set -u
@@ -65,6 +66,8 @@ for what in "$@"; do
     latency) timeout 120 python3 bench/bench_latency.py --device cuda 2>&1 | grep -v Warning | tee -a "$OUT/latency.txt" ;;
     rollstep) timeout 150 python3 bench/bench_step.py --device cuda --case cases/rolling_box.toml --steps 30 --warmup 5 \
                2>&1 | grep '^|\|replayed\|one launch' | tee -a "$OUT/bench_cuda.txt" ;;
+    runloop) timeout 120 python3 bench/profile_run.py cases/rolling_box.toml --device cuda --end 1.0 2>&1 \
+               | grep -v Warning | tee -a "$OUT/profile_run.txt" ;;
     wave)    run_case wave_tank cases/wave_tank.toml 590 ;;
     capped)  run_case wave_tank_capped cases/wave_tank.toml 590 "--set mps.gradient=capped" ;;
     rolling) run_case rolling_box cases/rolling_box.toml 590
