@@ -7,7 +7,8 @@ bench_step.py times `Solver.step` in a tight loop at the start of a run; a real 
 results.h5 rows, meets list builds as the water moves, and its host work sits between the device's steps. This
 script runs `run_case` itself (output.vtk off: the GPU machine has no pyvista) with the host-side pieces of the loop
 timed (wrappers on the solver's and the output's methods, nothing changed inside them) and prints milliseconds per
-step for each, plus the list's builds, the retaken steps and the CG iterations. `wait` is the read-back's
+step for each (leaving out the first --skip steps: the first runs plainly and loads every kernel module, the second
+captures the graph; their times are printed), plus the list's builds, the retaken steps and the CG iterations. `wait` is the read-back's
 synchronisation: the device's remaining work after the host has launched the step. Everything else is host time on
 the run's critical path (the host waits for the step's diagnostics before it can prepare the next step).
 """
@@ -44,6 +45,9 @@ PIECES = [  # (label, class, method)
 ]
 
 
+COUNTING = {"on": False}  # the pieces are summed only over the steps after the first --skip ones
+
+
 def timed(seconds: dict, key: str, fn):
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
@@ -51,7 +55,8 @@ def timed(seconds: dict, key: str, fn):
         try:
             return fn(*args, **kwargs)
         finally:
-            seconds[key] = seconds.get(key, 0.0) + time.perf_counter() - t0
+            if COUNTING["on"]:
+                seconds[key] = seconds.get(key, 0.0) + time.perf_counter() - t0
     return wrapper
 
 
@@ -61,6 +66,8 @@ def main(argv=None):
     p.add_argument("--device", default="cpu")
     p.add_argument("--end", type=float, default=1.0, help="simulated seconds (time.end)")
     p.add_argument("--set", dest="overrides", action="append", default=[])
+    p.add_argument("--skip", type=int, default=10, help="steps left out of the pieces' means (the first runs plainly "
+                   "and loads the kernels' modules, the second captures the graph)")
     args = p.parse_args(argv)
     case = load_case(args.case, args.overrides + [f"time.end={args.end}", "output.vtk=false"])
     seconds: dict = {}
@@ -73,9 +80,27 @@ def main(argv=None):
     seen = {}
     original_step = Solver.step
 
+    durations = []
+    span = {}
+    original_final = RunOutput.write_final_state
+
+    def write_final_state(self):  # after the loop (and its last frame): the end of the span timed
+        span["end"] = time.perf_counter()
+        COUNTING["on"] = False
+        return original_final(self)
+
+    RunOutput.write_final_state = write_final_state
+
     def step(self):
         seen["solver"] = self
-        return original_step(self)
+        COUNTING["on"] = len(durations) >= args.skip
+        t0 = time.perf_counter()
+        if len(durations) == args.skip:
+            span["start"] = t0
+        try:
+            return original_step(self)
+        finally:
+            durations.append(time.perf_counter() - t0)
 
     Solver.step = timed(seconds, "Solver.step", step)
     collections = {0: [0, 0.0], 1: [0, 0.0], 2: [0, 0.0]}  # generation: [collections, seconds]
@@ -98,11 +123,17 @@ def main(argv=None):
     finally:
         gc.callbacks.remove(on_gc)
         Solver.step = original_step
+        RunOutput.write_final_state = original_final
         for cls, name, fn in originals:
             setattr(cls, name, fn)
+    COUNTING["on"] = False
     solver = seen["solver"]
     steps = summary.steps
-    per = {k: v / steps * 1e3 for k, v in seconds.items()}
+    counted = steps - args.skip
+    if counted < 10:
+        raise SystemExit(f"--end {args.end} gives {steps} steps: too few after --skip {args.skip}")
+    per = {k: v / counted * 1e3 for k, v in seconds.items()}
+    steady = (span["end"] - span["start"]) / counted * 1e3
     device = wp.get_device(args.device)
     card = device.name if device.is_cuda else "CPU (1 thread)"
     print(f"{case.case.name} on {card}, warp {wp.config.version}: {solver.particles.count:,} particles, {steps:,} "
@@ -110,6 +141,8 @@ def main(argv=None):
           f"{summary.wall_time / steps * 1e3:.3f} ms a step")
     print(f"  CG iterations a step {iterations.mean():.2f}; the list built {int(solver.nlist.builds.numpy()[0])} "
           f"times; steps retaken {solver.retaken_steps}")
+    print(f"  the first steps took {', '.join(f'{1e3 * d:.1f}' for d in durations[:3])} ms; after the first "
+          f"{args.skip}: {steady:.3f} ms a step, split as follows")
     per["Solver._run_stages"] = per.get("Solver._run_stages", 0.0) - per.get("Solver._prepare", 0.0)  # it calls it
     inside = 0.0
     for label, cls, name in PIECES:
@@ -118,11 +151,10 @@ def main(argv=None):
             inside += per.get(key, 0.0)
         print(f"  {label or '  (last-good bookkeeping)':<42} {per.get(key, 0.0):8.3f} ms a step")
     print(f"  {'rest of Solver.step':<42} {per['Solver.step'] - inside:8.3f} ms a step")
-    loop = summary.wall_time / steps * 1e3 - per["Solver.step"] - per.get("RunOutput.record_step", 0.0) \
-        - per.get("RunOutput.write_frame", 0.0)
+    loop = steady - per["Solver.step"] - per.get("RunOutput.record_step", 0.0) - per.get("RunOutput.write_frame", 0.0)
     print(f"  {'rest of the run loop':<42} {loop:8.3f} ms a step")
     print("  Python's garbage collector, inside the pieces above: " + "; ".join(
-        f"generation {g}: {n} collections, {t / steps * 1e3:.3f} ms a step" for g, (n, t) in collections.items()))
+        f"generation {g}: {n} collections, {t / steps * 1e3:.3f} ms a step (all steps)" for g, (n, t) in collections.items()))
 
 
 if __name__ == "__main__":
