@@ -28,9 +28,13 @@ the setups between keep them and redo only the particle level: the unknowns' cel
 omega / diag of the current operator. M keeps its form with the current A at the particle level and a coarse cycle
 B of an operator a few steps old: still a fixed symmetric positive definite operator for each solve (B is the
 symmetric V-cycle of symmetric positive definite stencils), so CG's convergence is untouched; only B approximates
-(P^T A P)^-1 a little less well. Measured (CPU, the paper rolling box, 240,324 particles, 60 steps from rest):
-9.85 CG iterations a step with k = 1, 9.91 with 5, 9.93 with 10, 9.98 with 40; the dam break (400 steps) 8.66 /
-8.71 (k = 10) / 9.29 (k = 40). The decision is on the device (`coarse_due`, a `wp.capture_if`), so a captured step
+(P^T A P)^-1 a little less well. Measured (CPU, mean CG iterations a step): the paper rolling box (240,324
+particles, 60 steps from rest) 9.85 with k = 1, 9.93 with 10 (+0.8 %); the dam break (400 steps) 8.66 with 1,
+9.11 with 10 (+5.1 %). The dam break loses more because its water fills cells that were empty at the build: the
+kept coarse level holds identity rows there (a Galerkin centre of 1 where the true one is 10-50), so those cells'
+correction is far too strong (a review's finding, 2026-12-16). Keeping the cells from the build too (an experiment:
+the whole setup skipped between builds) gave 8.71, and masking the restriction by the build's active cells 8.61 over
+200 steps (8.49 with k = 1): the next thing to try, not yet built. The decision is on the device (`coarse_due`, a `wp.capture_if`), so a captured step
 stays one graph.
 
 Allocation: everything is allocated at construction (sizes from the domain bounds and the spacing), so
@@ -141,6 +145,7 @@ class Multigrid:
         self.wd = wp.zeros(count, dtype=dtype, device=self.device)  # omega / diag of the particles
         self.every = int(rebuild_every)
         self.since = wp.full(1, self.every, dtype=wp.int32, device=self.device)  # setups since the coarse build
+        self.since_saved = wp.zeros(1, dtype=wp.int32, device=self.device)  # `since` before the step (save_schedule)
         self.due = wp.zeros(1, dtype=wp.int32, device=self.device)
         self.coarse_builds = wp.zeros(1, dtype=wp.int32, device=self.device)  # how many times they were built
         self._operator = None
@@ -203,6 +208,15 @@ class Multigrid:
             wp.launch(mk.coarse_due, dim=1, device=d, inputs=[self.since, self.every, self.due])
             wp.capture_if(self.due, self._coarse_operators, operator=operator)
 
+    def save_schedule(self) -> None:
+        """Keep the build counter as it is before a step (capturable; the solver's last-good copies)."""
+        wp.copy(self.since_saved, self.since)
+
+    def restore_schedule(self) -> None:
+        """Put the counter back after a failed step: the step taken again decides as the first attempt did (if that
+        one built the coarse operators, the retry builds them again from the same operator: the same values)."""
+        wp.copy(self.since, self.since_saved)
+
     def invalidate(self) -> None:
         """Build the coarse operators at the next setup (after a checkpoint, a retaken step, a renumbering)."""
         self.since.fill_(self.every)
@@ -211,7 +225,7 @@ class Multigrid:
 
     def kept(self) -> dict[str, np.ndarray]:
         """What the setups between two coarse builds keep (host copies, for a checkpoint)."""
-        return {name: getattr(self, name).numpy() for name in self.KEPT}
+        return {name: getattr(self, name).numpy().copy() for name in self.KEPT}
 
     def restore(self, kept: dict) -> None:
         """Take up `kept` (from `kept`): the next setups go on as the run that wrote it would have."""

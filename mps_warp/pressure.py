@@ -13,6 +13,7 @@ import warp as wp
 import numpy as np
 
 from .cg import ConjugateGradient, SolveResult
+from .errors import CaseError
 from .kernels import pressure as pk
 from .lattice import LatticeConstants
 from .multigrid import Multigrid
@@ -89,13 +90,31 @@ class PressureSolver:
         return self.multigrid.kept()
 
     def restore_preconditioner(self, kept: dict | None) -> None:
-        """Take up a checkpoint's kept multigrid (`kept_preconditioner`); None: build it at the next assembly."""
+        """Take up a checkpoint's kept multigrid (`kept_preconditioner`); None: build it at the next assembly.
+        (A multigrid made at the first assembly, without the domain's bounds, does not exist yet here: it builds
+        its own, over the particles of that assembly. The Solver always passes the bounds.)"""
         if self.multigrid is None or self.multigrid.every == 1:
             return
-        if kept:
-            self.multigrid.restore(kept)
-        else:
+        if not kept:
             self.multigrid.invalidate()
+            return
+        missing = [name for name in self.multigrid.KEPT if name not in kept]
+        if missing:
+            raise CaseError(f"the checkpoint's multigrid group lacks {', '.join(missing)}: it was not written by this "
+                            "version for this case")
+        try:
+            self.multigrid.restore(kept)
+        except ValueError as error:
+            raise CaseError(f"the checkpoint does not fit this case: {error}") from None
+
+    def save_schedule(self) -> None:
+        """The multigrid's build counter before a step (capturable; see Multigrid.save_schedule)."""
+        if self.multigrid is not None and self.multigrid.every > 1:
+            self.multigrid.save_schedule()
+
+    def restore_schedule(self) -> None:
+        if self.multigrid is not None and self.multigrid.every > 1:
+            self.multigrid.restore_schedule()
 
     def _fallback_multigrid(self, state: ParticleState) -> Multigrid:
         """The multigrid over the particles' bounding box, widened (FALLBACK_MARGIN): one host read."""

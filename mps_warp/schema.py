@@ -142,7 +142,7 @@ SECTIONS: dict[str, tuple[str, list[Key]]] = {
            "and the coarsest inverse) at every so many steps, keeping them in between (the particle level, its "
            "cells and smoother follow the current operator at every step); 1: every step. A kept coarse cycle "
            "leaves the preconditioner symmetric positive definite, so the solve converges to the same tolerance; "
-           "measured: +0.8 % CG iterations at 10 on the paper rolling box, +0.6 % on the dam break "
+           "measured: +0.8 % CG iterations at 10 on the paper rolling box, +5.1 % on the dam break "
            "(mps_warp/multigrid.py).", "steps", low=1, high=1000),
         _k("precision", "str", "float64", "Floating-point type of the solve (the particle state is float32).",
            choices=("float64", "float32")),

@@ -606,9 +606,10 @@ class Solver:
         self._stepping = True
 
     def _save_device_state(self, dt) -> None:
-        """Device copies of the fields a step changes (capturable)."""
+        """Device copies of the fields a step changes, and of the multigrid's build counter (capturable)."""
         for name, copy in self._last_good.items():
             wp.copy(copy, getattr(self.state, name))
+        self.pressure.save_schedule()
 
     def restore_last_good(self) -> bool:
         """After a failed step: put back the state from before it. False if the failure came before the step
@@ -618,6 +619,7 @@ class Solver:
         if self._copies_taken:
             for name, copy in self._last_good.items():
                 wp.copy(getattr(self.state, name), copy)
+            self.pressure.restore_schedule()
         self.time, self.step_count, self.max_speed = self._last_good_clock
         for b, saved in zip(self.bodies, self._last_good_bodies):
             b.load_state(saved)

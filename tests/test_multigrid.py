@@ -283,7 +283,7 @@ def test_kept_coarse_operators_are_rebuilt_on_schedule_and_keep_the_cycle_spd(de
     """ppe.multigrid_every = 4: the coarse operators are built at steps 1, 5, 9 and after an invalidation, and kept
     bit for bit in between; with kept ones (from an older operator) the V-cycle is still symmetric positive
     definite, and CG needs at most 10 % more iterations over 40 dam-break steps than with a build at every step
-    (measured 0.6 % at multigrid_every = 10 over 400 steps)."""
+    (measured +5.1 % at multigrid_every = 10 over 400 steps, +4.1 % over 200: mps_warp/multigrid.py)."""
     import os
 
     from mps_warp.case import load_case

@@ -166,3 +166,36 @@ def test_checkpoint_carries_the_bodies(tmp_path):
     assert rest == rows[30:]
     for key in ("x", "v", "p"):
         np.testing.assert_array_equal(getattr(second.state, key).numpy(), getattr(straight.state, key).numpy())
+
+
+@pytest.mark.parametrize("failing", [4, 5])  # between two coarse builds, and at one (builds at steps 1, 5, 9)
+def test_a_failed_step_taken_again_is_the_straight_runs_step(failing):
+    """A step that fails after its device work is undone by restore_last_good (what run_case does before it writes
+    the last good state): taken again, it equals the straight run's step bit for bit, the multigrid's kept coarse
+    operators and their build counter included (ppe.multigrid_every = 4)."""
+    from mps_warp.case import load_case
+    from mps_warp.errors import SimulationError
+    from mps_warp.solver import Solver
+
+    case = load_case(os.path.join(CASES, "dam_break.toml"), ["output.vtk=false", "ppe.multigrid_every=4"])
+    straight = Solver(case, "cpu")
+    for _ in range(failing):
+        straight.step()
+    s = Solver(case, "cpu")
+    for _ in range(failing - 1):
+        s.step()
+    since = s.pressure.multigrid.since.numpy().copy()
+
+    def fail(dt, values):
+        raise SimulationError("a failure after the step's device work", step=s.step_count + 1, time=s.time)
+
+    s._check = fail
+    with pytest.raises(SimulationError):
+        s.step()
+    del s._check
+    assert s.restore_last_good()
+    np.testing.assert_array_equal(s.pressure.multigrid.since.numpy(), since)
+    s.step()
+    assert s.step_count == failing
+    for key in ("x", "v", "p"):
+        np.testing.assert_array_equal(getattr(s.state, key).numpy(), getattr(straight.state, key).numpy())
