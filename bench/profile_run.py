@@ -8,7 +8,8 @@ results.h5 rows, meets list builds as the water moves, and its host work sits be
 script runs `run_case` itself (output.vtk off: the GPU machine has no pyvista) with the host-side pieces of the loop
 timed (wrappers on the solver's and the output's methods, nothing changed inside them) and prints milliseconds per
 step for each (leaving out the first --skip steps: the first runs plainly and loads every kernel module, the second
-captures the graph; their times are printed), plus the list's builds, the retaken steps and the CG iterations. `wait` is the read-back's
+captures the graph; their times are printed), plus the list's builds, the retaken steps and the CG iterations.
+`wait` is the read-back's
 synchronisation: the device's remaining work after the host has launched the step. Everything else is host time on
 the run's critical path (the host waits for the step's diagnostics before it can prepare the next step).
 """
@@ -154,7 +155,8 @@ def main(argv=None):
     loop = steady - per["Solver.step"] - per.get("RunOutput.record_step", 0.0) - per.get("RunOutput.write_frame", 0.0)
     print(f"  {'rest of the run loop':<42} {loop:8.3f} ms a step")
     print("  Python's garbage collector, inside the pieces above: " + "; ".join(
-        f"generation {g}: {n} collections, {t / steps * 1e3:.3f} ms a step (all steps)" for g, (n, t) in collections.items()))
+        f"generation {g}: {n} collections, {t / steps * 1e3:.3f} ms a step (all steps)"
+        for g, (n, t) in collections.items()))
 
 
 if __name__ == "__main__":

@@ -71,7 +71,8 @@ class Dot:
         key = ("add", wd.ptr, t.ptr, z.ptr, r.ptr, out.ptr, slot, r.shape[0])
         commands = self._recorded.get(key)
         if commands is None:
-            commands = self._recorded[key] = self._record(r, z, out, slot, r, first=(lk.add_scaled_dot_pair, [wd, t, z, r]))
+            first = (lk.add_scaled_dot_pair, [wd, t, z, r])
+            commands = self._recorded[key] = self._record(r, z, out, slot, r, first=first)
         for command in commands:
             command.launch()
 

@@ -34,8 +34,8 @@ particles, 60 steps from rest) 9.85 with k = 1, 9.93 with 10 (+0.8 %); the dam b
 kept coarse level holds identity rows there (a Galerkin centre of 1 where the true one is 10-50), so those cells'
 correction is far too strong (a review's finding, 2026-12-16). Keeping the cells from the build too (an experiment:
 the whole setup skipped between builds) gave 8.71, and masking the restriction by the build's active cells 8.61 over
-200 steps (8.49 with k = 1): the next thing to try, not yet built. The decision is on the device (`coarse_due`, a `wp.capture_if`), so a captured step
-stays one graph.
+200 steps (8.49 with k = 1): the next thing to try, not yet built. The decision is on the device (`coarse_due`,
+a `wp.capture_if`), so a captured step stays one graph.
 
 Allocation: everything is allocated at construction (sizes from the domain bounds and the spacing), so
 `apply` allocates nothing and can be captured in a CUDA graph inside `wp.capture_while`. `setup` (once per

@@ -106,7 +106,8 @@ def test_body_geometry_clears_the_water_and_checks_the_tank():
         build_particles(load_case(HEEL, ["body[0].width=0.305"]))
     # a body larger than the tank is refused before its particles are laid out (the property test found
     # body[0].width = 4.6e15 m asking numpy for 92 GiB)
-    with pytest.raises(CaseError, match=r"body\[0\] is 4\.939e\+07 m x 0\.1 m: it cannot fit in the tank, 1 m x 0\.5 m"):
+    fit = r"body\[0\] is 4\.939e\+07 m x 0\.1 m: it cannot fit in the tank, 1 m x 0\.5 m"
+    with pytest.raises(CaseError, match=fit):
         build_particles(load_case(HEEL, ["body[0].width=49392124.0"]))
 
 
