@@ -218,7 +218,7 @@ class Multigrid:
         wp.copy(self.since, self.since_saved)
 
     def invalidate(self) -> None:
-        """Build the coarse operators at the next setup (after a checkpoint, a retaken step, a renumbering)."""
+        """Build the coarse operators at the next setup (after a renumbering, or a restart without kept ones)."""
         self.since.fill_(self.every)
 
     KEPT = ("cell_stencil", "cell_wd", "cell_active", "inverse", "since")

@@ -461,9 +461,8 @@ class Solver:
             # A particle has more neighbours than the list holds (grow it), or two particles moved the skin together
             # since the list was built (build it anew): take the step again from the saved state with a new list,
             # built at the step's start positions.
-            self.restore_last_good()
+            self.restore_last_good()  # the multigrid's build counter too: the retaken step decides as the first did
             self._stepping = True
-            self.pressure.invalidate_preconditioner()  # the retaken step builds its own coarse operators
             if not self.nlist.fits(most):
                 self.nlist.grow(most)
             else:

@@ -75,9 +75,7 @@ class RegularMotion:
     def _ramp(self, t: float) -> tuple[float, float]:
         """r(t) and dr/dt, as PistonWave.ramp."""
         tr = self._ramp_time
-        if tr <= 0:
-            return 1.0, 0.0
-        if t >= tr:
+        if tr <= 0 or t >= tr:
             return 1.0, 0.0
         if t > 0:
             return float(0.5 * (1 - np.cos(np.pi * t / tr))), float(0.5 * np.pi / tr * np.sin(np.pi * t / tr))

@@ -113,29 +113,38 @@ def test_same_steps_twice_are_identical_on_every_device(device):
     assert ra == rb
 
 
+def through_checkpoint(folder, case, steps: int):
+    """A run of `case` for `steps` steps that writes a checkpoint in `folder`, and a new Solver restarted from it:
+    (the restarted solver, the checkpoint's state arrays)."""
+    from mps_warp.checkpoint import load_state, read_checkpoint, write_checkpoint
+    from mps_warp.output import RunOutput
+    from mps_warp.solver import Solver
+
+    first = Solver(case, "cpu")
+    out = RunOutput(folder, first, "cpu")
+    for _ in range(steps):
+        out.record_step(first.step())
+    write_checkpoint(folder, first, out, next_frame=1.0)
+    out.close("running")
+    case2, attrs, state = read_checkpoint(folder)
+    second = Solver(case2, "cpu")
+    load_state(second, attrs, state)
+    return second, state
+
+
 def test_checkpoint_carries_the_kept_multigrid(tmp_path):
     """The multigrid's coarse operators are kept from step to step (ppe.multigrid_every = 7 here) and a checkpoint
     holds them: 12 + 12 steps through a checkpoint written between two coarse builds equal 24 straight, bit for bit
     (without them the restart would build its own at step 13 and differ)."""
     from mps_warp.case import load_case
-    from mps_warp.checkpoint import load_state, read_checkpoint, write_checkpoint
-    from mps_warp.output import RunOutput
     from mps_warp.solver import Solver
 
     case = load_case(CASE, ["output.vtk=false", "ppe.multigrid_every=7"])
     straight = Solver(case, "cpu")
     its = [straight.step().cg_iterations for _ in range(24)]
     assert int(straight.pressure.multigrid.coarse_builds.numpy()[0]) == 4  # steps 1, 8, 15, 22
-    first = Solver(case, "cpu")
-    out = RunOutput(tmp_path, first, "cpu")
-    for _ in range(12):
-        out.record_step(first.step())
-    write_checkpoint(tmp_path, first, out, next_frame=1.0)
-    out.close("running")
-    case2, attrs, state = read_checkpoint(tmp_path)
+    second, state = through_checkpoint(tmp_path, case, 12)
     assert set(state["multigrid"]) == {"cell_stencil", "cell_wd", "cell_active", "inverse", "since"}
-    second = Solver(case2, "cpu")
-    load_state(second, attrs, state)
     rest = [second.step().cg_iterations for _ in range(12)]
     assert rest == its[12:]
     for key in ("x", "v", "p"):
@@ -146,22 +155,12 @@ def test_checkpoint_carries_the_bodies(tmp_path):
     """A checkpoint holds the bodies' motion (pose, half-step velocity, forces): 30 + 30 steps through a
     checkpoint equal 60 straight, bit for bit, the body's history included."""
     from mps_warp.case import load_case
-    from mps_warp.checkpoint import load_state, read_checkpoint, write_checkpoint
-    from mps_warp.output import RunOutput
     from mps_warp.solver import Solver
 
     case = load_case(os.path.join(CASES, "roll_decay_coarse.toml"), ["output.vtk=false"])
     straight = Solver(case, "cpu")
     rows = [straight.step().bodies for _ in range(60)]
-    first = Solver(case, "cpu")
-    out = RunOutput(tmp_path, first, "cpu")
-    for _ in range(30):
-        out.record_step(first.step())
-    write_checkpoint(tmp_path, first, out, next_frame=1.0)
-    out.close("running")
-    case2, attrs, state = read_checkpoint(tmp_path)
-    second = Solver(case2, "cpu")
-    load_state(second, attrs, state)
+    second, _ = through_checkpoint(tmp_path, case, 30)
     rest = [second.step().bodies for _ in range(30)]
     assert rest == rows[30:]
     for key in ("x", "v", "p"):
