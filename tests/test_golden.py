@@ -1,0 +1,49 @@
+"""Golden states: every shipped CPU case (and the paper-scale cases at a coarse spacing) for a few steps against
+the state stored in tests/golden/ when the numerics were last changed on purpose. On the CPU the run must give it
+bit for bit (a restructuring changes nothing); on CUDA within round-off (its hash grid orders neighbours
+differently, so sums round differently)."""
+
+import os
+
+import numpy as np
+import pytest
+
+from golden_cases import FIELDS, GOLDEN, GOLDEN_CASES, golden_run
+
+DIAGNOSTICS = ("time", "dt", "cg_iterations", "cg_residual", "max_velocity", "surface_count", "paddle", "gauges",
+               "bodies")
+
+
+def _golden(name: str) -> dict:
+    path = os.path.join(GOLDEN, f"{name}_cpu.npz")
+    with np.load(path) as data:
+        return dict(data)
+
+
+@pytest.mark.parametrize("name", list(GOLDEN_CASES))
+def test_cpu_run_is_the_golden_state_bit_for_bit(name):
+    path, overrides, steps = GOLDEN_CASES[name]
+    ours = golden_run(path, overrides, steps, "cpu")
+    gold = _golden(name)
+    for key in FIELDS + DIAGNOSTICS:
+        np.testing.assert_array_equal(ours[key], gold[key], err_msg=f"{name}: {key}")
+
+
+@pytest.mark.cuda
+@pytest.mark.parametrize("name", list(GOLDEN_CASES))
+def test_cuda_run_is_the_golden_state_within_round_off(cuda_device, name):
+    path, overrides, steps = GOLDEN_CASES[name]
+    ours = golden_run(path, overrides, steps, cuda_device)
+    gold = _golden(name)
+    np.testing.assert_array_equal(ours["time"], gold["time"])
+    spacing = float(np.min(np.abs(np.diff(np.sort(np.unique(gold["x"][:, 0]))))))  # at least a lattice step
+    assert np.abs(ours["x"] - gold["x"]).max() <= 1e-3 * spacing, name
+    speed = max(float(np.abs(gold["v"]).max()), 1e-6)
+    assert np.abs(ours["v"] - gold["v"]).max() <= 1e-2 * speed, name
+    pressure = max(float(np.abs(gold["p"]).max()), 1.0)
+    assert np.abs(ours["p"] - gold["p"]).max() <= 1e-2 * pressure, name
+    assert np.mean(ours["surface"] != gold["surface"]) <= 0.01, name
+    assert np.abs(ours["cg_iterations"] - gold["cg_iterations"]).max() <= 2, name
+    for key in ("gauges", "bodies"):
+        scale = max(float(np.nanmax(np.abs(gold[key]))) if gold[key].size else 0.0, 1e-9)
+        np.testing.assert_allclose(ours[key], gold[key], atol=1e-2 * scale, rtol=0, err_msg=f"{name}: {key}")
