@@ -19,7 +19,8 @@ import warp as wp
 
 import mps_warp
 from mps_warp.case import load_case, parse_case
-from mps_warp.solver import Solver, StageTimer
+from mps_warp.physics.solver import Solver
+from stage_timing import StageTimer, instrumented
 
 TANK = """
 [particles]
@@ -45,15 +46,16 @@ def run(case, device, steps: int, warmup: int) -> dict:
     s = Solver(case, device)
     for _ in range(warmup):
         s.step()
-    s.timer = StageTimer()
+    timer = StageTimer()
     iterations = []
     wp.synchronize_device(s.device)
     t0 = time.perf_counter()
-    for _ in range(steps):
-        iterations.append(s.step().cg_iterations)
+    with instrumented(s, timer):
+        for _ in range(steps):
+            iterations.append(s.step().cg_iterations)
     wp.synchronize_device(s.device)
     total = time.perf_counter() - t0
-    sec = s.timer.seconds
+    sec = timer.seconds
     return {"particles": s.state.count, "it": float(np.mean(iterations)), "it_max": int(max(iterations)),
             "solve_ms": 1e3 * sec["pressure_solve"] / steps, "assembly_ms": 1e3 * sec["pressure_assembly"] / steps,
             "step_ms": 1e3 * total / steps,

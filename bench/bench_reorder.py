@@ -21,7 +21,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
 
 from mps_warp.case import load_case  # noqa: E402
-from mps_warp.solver import Solver  # noqa: E402
+from mps_warp.physics.solver import Solver  # noqa: E402
 
 
 def block(s: Solver, steps: int) -> float:

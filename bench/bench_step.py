@@ -23,10 +23,9 @@ import numpy as np
 import warp as wp
 
 import mps_warp
-import mps_warp.pressure
-import mps_warp.solver
 from mps_warp.case import load_case, parse_case
-from mps_warp.solver import Solver, StageTimer
+from mps_warp.physics.solver import Solver
+from stage_timing import StageTimer, instrumented
 
 TANK = """
 [case]
@@ -84,8 +83,8 @@ def tank_case(fluid_particles: int):
     return parse_case(TANK.format(n=fluid_particles, w=f"{w:.2f}", h="0.60", d="0.50"))
 
 
-def measure(case, device, steps: int, warmup: int):
-    s = Solver(case, device)
+def measure(case, device, steps: int, warmup: int, capture: bool = True):
+    s = Solver(case, device, capture=capture)
     for _ in range(warmup):
         s.step()
     wp.synchronize_device(s.device)
@@ -95,13 +94,13 @@ def measure(case, device, steps: int, warmup: int):
         iterations += s.step().cg_iterations
     wp.synchronize_device(s.device)
     total = (time.perf_counter() - t0) / steps
-    s.timer = StageTimer()
-    for _ in range(steps):
-        s.step()
+    timer = StageTimer()
+    with instrumented(s, timer):
+        for _ in range(steps):
+            s.step()
     split = {c: 0.0 for c in COLUMNS + EXTRA}
-    for name, seconds in s.timer.seconds.items():
+    for name, seconds in timer.seconds.items():
         split[GROUPS.get(name, "rest")] += seconds / steps
-    s.timer = None
     split["output"] = output_per_step(s, case)
     return s, total, split, iterations / steps
 
@@ -110,7 +109,7 @@ def graphs_only_ms(s, steps: int) -> float | None:
     """Milliseconds per step of the step's captured graphs replayed back to back, with none of the host's work
     between them (the uncaptured stages, the read-back and its synchronisation, the body's kick): what the GPU
     takes for a step, so the full step's time minus this is the host's share. None without captured graphs."""
-    graphs = [held[1] for _, held in sorted(s._graphs.items())]
+    graphs = [s.runner.graph.graph] if s.runner.graph.graph is not None else []
     if not graphs:
         return None
     for g in graphs:
@@ -128,7 +127,7 @@ def launch_host_us(s, repeats: int = 20) -> float | None:
     """Microseconds the host spends in one wp.capture_launch of the step's graph(s) with the device idle (the
     median of `repeats`): the part of a launch on the run's critical path, since the host waits for each step's
     read-back before it launches the next."""
-    graphs = [held[1] for _, held in sorted(s._graphs.items())]
+    graphs = [s.runner.graph.graph] if s.runner.graph.graph is not None else []
     if not graphs:
         return None
     times = []
@@ -146,7 +145,7 @@ def output_per_step(s, case, frames: int = 3) -> float:
     """Seconds per step the run's output costs the stepping thread at the case's frame rate: a frame (device copy,
     results.h5, body snapshots; VTK, where pyvista is installed, goes to a worker thread) spread over the steps
     between frames, plus a step's row of results.h5."""
-    from mps_warp.output import RunOutput, pyvista_or_none
+    from mps_warp.io.output import RunOutput, pyvista_or_none
 
     folder = tempfile.mkdtemp(prefix="bench_output_")
     try:
@@ -180,26 +179,19 @@ def main(argv=None):
     p.add_argument("--steps", type=int, default=100)
     p.add_argument("--warmup", type=int, default=20)
     p.add_argument("--table", default=None, help="append the rows to this Markdown table")
-    p.add_argument("--no-capture", action="store_true", help="run the CUDA step and solve without graph capture")
-    p.add_argument("--no-step-capture", action="store_true",
-                   help="capture only the CUDA solve, not the whole step (the launch policy before 2026-12-16)")
+    p.add_argument("--no-capture", action="store_true", help="run the CUDA step as plain launches (no graph)")
     args = p.parse_args(argv)
-    if args.no_capture:
-        mps_warp.pressure.CAPTURE_SOLVE = False
-    if args.no_capture or args.no_step_capture:
-        mps_warp.solver.CAPTURE_STEP = False
     device = wp.get_device(args.device)
     name = device.name if device.is_cuda else "CPU (1 thread)"
     long_run = ["time.end=1e6"]  # never reach the end time while timing
     cases = [load_case(args.case, args.overrides + long_run)] if args.case else [tank_case(int(n)) for n in args.sizes.split(",")]
     rows = []
     for case in cases:
-        solver, total, split, its = measure(case, device, args.steps, args.warmup)
+        solver, total, split, its = measure(case, device, args.steps, args.warmup, capture=not args.no_capture)
         count = solver.particles.count
         label = case.case.name
         if device.is_cuda:
-            label += (" (captured step)" if solver.capture else " (captured solve)" if mps_warp.pressure.CAPTURE_SOLVE
-                      else " (no capture)")
+            label += " (captured step)" if solver.capture else " (no capture)"
         floor = floor_ms(solver, its, name)
         ratio = "n/a" if floor is None else f"{total * 1e3 / floor:.1f}"
         row = (f"| {datetime.date.today()} | {name} | warp {wp.config.version} | {label} | {count:,} | {args.steps} | "
@@ -210,7 +202,7 @@ def main(argv=None):
         rows.append(row)
         gpu = graphs_only_ms(solver, args.steps)
         if gpu is not None:
-            print(f"{label}: the step's {len(solver._graphs)} captured graphs replayed back to back: {gpu:.3f} ms per "
+            print(f"{label}: the step's captured graph replayed back to back: {gpu:.3f} ms per "
                   f"step; the full step {total * 1e3:.3f} ms (host share {100 * (1 - gpu / (total * 1e3)):.0f} %)",
                   flush=True)
             print(f"{label}: the host's time in one launch of the step's graphs, the device idle: "

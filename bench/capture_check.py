@@ -14,9 +14,9 @@ import numpy as np
 import warp as wp
 
 import mps_warp  # noqa: F401
-import mps_warp.pressure
+import mps_warp.physics.pressure
 from mps_warp.case import load_case
-from mps_warp.solver import Solver
+from mps_warp.physics.solver import Solver
 
 FIELDS = ("x", "v", "p")
 
@@ -41,15 +41,12 @@ def main(argv=None):
     captured = Solver(case, args.device)
     plain = Solver(case, args.device)
     plain.capture = False
-    mps_warp.pressure.CAPTURE_SOLVE = False  # the plain solver's solve is not captured either (read at each call)
     print(f"| step | max dx [m] | max dv [m/s] | max dp [Pa] | gauges | bodies | ms/step captured | ms/step plain |")
     print("|---|---|---|---|---|---|---|---|")
     done = 0
     while done < args.steps:
         n = min(args.every, args.steps - done)
-        mps_warp.pressure.CAPTURE_SOLVE = True
         a, ta = block(captured, n)
-        mps_warp.pressure.CAPTURE_SOLVE = False
         b, tb = block(plain, n)
         done += n
         diff = {f: float(np.abs(getattr(captured.state, f).numpy() - getattr(plain.state, f).numpy()).max())
@@ -60,7 +57,7 @@ def main(argv=None):
                      default=0.0)
         print(f"| {done} | {diff['x']:.3g} | {diff['v']:.3g} | {diff['p']:.3g} | {gauges:.3g} | {bodies:.3g} | "
               f"{ta * 1e3:.2f} | {tb * 1e3:.2f} |", flush=True)
-    print(f"captured graphs: {len(captured._graphs)}; warnings: {captured.warnings or 'none'}")
+    print(f"captured graph: {captured.runner.graph.graph is not None}; warnings: {captured.runner.graph.warnings or 'none'}")
 
 
 if __name__ == "__main__":

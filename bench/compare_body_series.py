@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from mps_warp.compare import compare_series
+from mps_warp.analysis.compare import compare_series
 
 
 def main(argv=None) -> int:

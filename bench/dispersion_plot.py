@@ -18,8 +18,8 @@ import re
 import numpy as np
 
 from mps_warp.case import parse_case
-from mps_warp.report import analyse_gauge, complete_linear, fitted_wavenumber, steady_window
-from mps_warp.wavemaker import regular_wave
+from mps_warp.analysis.report import analyse_gauge, complete_linear, fitted_wavenumber, steady_window
+from mps_warp.physics.wavemaker import regular_wave
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DATA = os.path.join(HERE, "..", "docs", "data")

@@ -29,13 +29,14 @@ import warp as wp
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from standing_wave import make_solver, theory  # noqa: E402
 
-from mps_warp.geometry import FLUID  # noqa: E402
+from mps_warp.scene.particles import FLUID  # noqa: E402
+from stage_timing import instrumented  # noqa: E402
 
 MOVING = ("predictor", "collision", "corrector", "shifting")
 
 
 class EnergyMeter:
-    """A Solver.timer stand-in: runs each stage and books the change of the fluid's mechanical energy to it."""
+    """A stage hook (bench/stage_timing.py): runs each stage and books the change of the fluid's mechanical energy to it."""
 
     def __init__(self, solver, rest_energy: float):
         self.mass = solver.case.physics.density * solver.case.spacing ** solver.case.physics.dimensions
@@ -85,7 +86,7 @@ def run(spacing: float, periods: float, settle: float, device: str, overrides: l
     reference = float(-mass * np.sum(x0 @ np.array([*wave.case.physics.gravity, 0.0])))
     meters = [EnergyMeter(s, reference) for s in solvers]
     for s, m in zip(solvers, meters):
-        s.timer = m
+        instrumented(s, m).__enter__()  # for the rest of the run
     energies = [[m.energy()] for m in meters]
     start = time.perf_counter()
     end = settle + periods * 2 * math.pi / omega

@@ -28,8 +28,8 @@ import warp as wp
 import mps_warp
 from mps_warp.case import load_case
 from mps_warp.errors import CaseError, SimulationError
-from mps_warp.geometry import FLUID, WALL
-from mps_warp.solver import Solver
+from mps_warp.scene.particles import FLUID, WALL
+from mps_warp.physics.solver import Solver
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 CASES = os.path.join(HERE, "..", "cases")
@@ -84,7 +84,7 @@ def run_one(name, path, overrides, device):
                 kind, x_all = s.state.kind.numpy(), s.state.x.numpy()  # (the memory order changes: reorder)
                 fluid, right_wall = kind == FLUID, (kind == WALL) & (x_all[:, 0] > tank.width)
                 x = x_all[fluid]
-                left = s.motion.position(s.time) if s.motion is not None else 0.0  # the piston's face
+                left = s.walls.motion.position(s.time) if s.walls.active else 0.0  # the piston's face
                 beyond = np.maximum.reduce([left - x[:, 0], x[:, 0] - tank.width, -x[:, 1]])  # past a wall's face [m]
                 row["escaped"] = max(row["escaped"], int((beyond > 0).sum()))
                 row["beyond"] = max(row["beyond"], float(beyond.max()) / l0)

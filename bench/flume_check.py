@@ -23,12 +23,12 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
 
-from mps_warp.analysis import column_packing  # noqa: E402
+from mps_warp.analysis.validation import column_packing  # noqa: E402
 from mps_warp.case import load_case  # noqa: E402
-from mps_warp.geometry import FLUID, beach_polygon, inside_polygon  # noqa: E402
-from mps_warp.report import analyse_gauge, steady_window  # noqa: E402
-from mps_warp.solver import Solver  # noqa: E402
-from mps_warp.wavemaker import regular_wave  # noqa: E402
+from mps_warp.scene.particles import FLUID, beach_polygon, inside_polygon  # noqa: E402
+from mps_warp.analysis.report import analyse_gauge, steady_window  # noqa: E402
+from mps_warp.physics.solver import Solver  # noqa: E402
+from mps_warp.physics.wavemaker import regular_wave  # noqa: E402
 
 FLAT = (0.3, 2.0)  # m: the flat bottom between the paddle's near field and the beach's toe (2.2 m)
 

@@ -6,7 +6,6 @@ set -u
 start=$(date +%s)
 total=$1; shift
 export PYTHONPATH=${PYTHONPATH:-}:$PWD
-ln -sfn ../kernels mps_warp/kernels
 mkdir -p /tmp/back
 {
   timeout 150 python3 bench/profile_solve.py --case cases/wave_tank.toml --device cuda --steps 10 2>&1 | grep -v Warning

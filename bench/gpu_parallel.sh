@@ -10,7 +10,6 @@ set -u
 OUT=${OUT:-/tmp/out}
 mkdir -p "$OUT" /tmp/runs /tmp/back
 export PYTHONPATH=${PYTHONPATH:-}:$PWD
-ln -sfn ../kernels mps_warp/kernels
 limit=$1; shift
 L01="--set particles.spacing=0.01 --set time.dt=0.00064"
 OLD="--set mps.gradient=symmetric_relative --set mps.re_density=2.1 --set mps.re_gradient=2.1 --set mps.re_laplacian=4.0"

@@ -22,12 +22,12 @@
 #   bash bench/gpu_session.sh rollstep # the paper rolling box for 30 steps (bench_step.py --case)
 #   bash bench/gpu_session.sh runloop  # the paper rolling box's first second through the run loop, host pieces timed
 #   bash bench/gpu_session.sh study   # error against run time: the paper tank at l0 = 0.02 and 0.01 m, both forms, 8 s
-# The machine has no pyvista and `pip install -e .` does not map mps_warp.kernels there: use the tree as is.
+# The machine has no pyvista and `pip install -e .` does not map mps_warp.kernels there: the tree is used as it is
+# (PYTHONPATH; mps_warp finds its kernels/ folder itself).
 set -u
 OUT=${OUT:-/tmp/out}
 mkdir -p "$OUT"
 export PYTHONPATH=${PYTHONPATH:-}:$PWD
-ln -sfn ../kernels mps_warp/kernels
 nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader >> "$OUT/device.txt"
 run_case() {  # name, case file, time limit, extra --set options. Output under /tmp, a trimmed copy in $OUT (a 33 MB results.h5 with
   # body snapshots did not come back: files over the return limit are left out).
@@ -37,7 +37,7 @@ run_case() {  # name, case file, time limit, extra --set options. Output under /
 }
 for what in "$@"; do
   case $what in
-    tests) timeout ${TESTS_LIMIT:-560} python3 -m pytest -q -rs -k cuda --durations=25 2>&1 | tail -60 | tee "$OUT/pytest_cuda.txt" ;;
+    tests) timeout ${TESTS_LIMIT:-560} python3 -m pytest -q -rs -m cuda --durations=25 2>&1 | tail -60 | tee "$OUT/pytest_cuda.txt" ;;
     probe) for pc in multigrid jacobi; do
              timeout 150 python3 bench/bench_step.py --device cuda --case cases/wave_tank.toml --steps 30 --warmup 5 \
                --set ppe.preconditioner=$pc 2>&1 | grep '^|' | sed "s/wave_tank/wave_tank ($pc)/" | tee -a "$OUT/bench_cuda.txt"

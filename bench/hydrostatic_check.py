@@ -15,9 +15,9 @@ import sys
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
 
-from mps_warp.analysis import hydrostatic_check  # noqa: E402
+from mps_warp.analysis.validation import hydrostatic_check  # noqa: E402
 from mps_warp.case import load_case  # noqa: E402
-from mps_warp.solver import Solver  # noqa: E402
+from mps_warp.physics.solver import Solver  # noqa: E402
 
 
 def main() -> None:

@@ -27,20 +27,21 @@ import numpy as np
 import warp as wp
 
 from mps_warp.case import load_case
-from mps_warp.output import RunOutput
-from mps_warp.readback import Readback
-from mps_warp.simulation import run_case
-from mps_warp.solver import Solver
+from mps_warp.io.output import RunOutput
+from mps_warp.runtime.readback import Readback
+from mps_warp.io.run import run_case
+from mps_warp.physics.clock import Clock
+from mps_warp.physics.solver import Solver
+from mps_warp.runtime.capture import LastGood, StepGraph
 
 PIECES = [  # (label, class, method)
-    ("next_dt + last-good bookkeeping", Solver, "next_dt"),
-    ("", Solver, "_save_last_good"),
+    ("next_dt", Clock, "next_dt"),
+    ("last-good bookkeeping", LastGood, "save_host"),
     ("prepare (paddle, bodies' drift)", Solver, "_prepare"),
-    ("launch (graph or kernels)", Solver, "_run_stages"),
-    ("  of which in _launch_captured", Solver, "_launch_captured"),
+    ("launch (graph or kernels)", StepGraph, "run"),
     ("  of which in wp.capture_launch", wp, "capture_launch"),
     ("wait (read-back: copies + synchronise)", Readback, "fetch"),
-    ("check + bodies' kick", Solver, "_check"),
+    ("check + bodies' kick", Solver, "_finish"),
     ("record a step's row", RunOutput, "record_step"),
     ("write a frame", RunOutput, "write_frame"),
 ]
@@ -144,13 +145,12 @@ def main(argv=None):
           f"times; steps retaken {solver.retaken_steps}")
     print(f"  the first steps took {', '.join(f'{1e3 * d:.1f}' for d in durations[:3])} ms; after the first "
           f"{args.skip}: {steady:.3f} ms a step, split as follows")
-    per["Solver._run_stages"] = per.get("Solver._run_stages", 0.0) - per.get("Solver._prepare", 0.0)  # it calls it
     inside = 0.0
     for label, cls, name in PIECES:
         key = f"{cls.__name__}.{name}"
-        if (cls is Solver or cls is Readback) and name != "_launch_captured":
+        if cls is not wp and cls is not RunOutput:
             inside += per.get(key, 0.0)
-        print(f"  {label or '  (last-good bookkeeping)':<42} {per.get(key, 0.0):8.3f} ms a step")
+        print(f"  {label:<42} {per.get(key, 0.0):8.3f} ms a step")
     print(f"  {'rest of Solver.step':<42} {per['Solver.step'] - inside:8.3f} ms a step")
     loop = steady - per["Solver.step"] - per.get("RunOutput.record_step", 0.0) - per.get("RunOutput.write_frame", 0.0)
     print(f"  {'rest of the run loop':<42} {loop:8.3f} ms a step")

@@ -19,7 +19,7 @@ import time
 import warp as wp
 
 from mps_warp.case import load_case
-from mps_warp.solver import Solver
+from mps_warp.physics.solver import Solver
 
 
 def timed(fn, device, reps: int, rounds: int = 5) -> float:
@@ -89,8 +89,7 @@ def main(argv=None) -> None:
                 rows.append((f"  setup on the GPU: {name}", 1e3 * ms))
             rows.append(("  setup on the GPU, all activities", 1e3 * sum(activities.values())))
     if device.is_cuda:  # the whole step's GPU activities, launched plainly (a graph's kernels are not timed)
-        import mps_warp.pressure
-        solver.capture, mps_warp.pressure.CAPTURE_SOLVE = False, False
+        solver.capture = False
         solver.step()
         wp.synchronize_device(device)
         wp.timing_begin(cuda_filter=wp.TIMING_ALL)

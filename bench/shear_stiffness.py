@@ -30,8 +30,8 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
 
 from mps_warp.kernels import operators as ok  # noqa: E402
-from mps_warp.lattice import WEIGHTS, LatticeConstants  # noqa: E402
-from mps_warp.neighbours import NeighbourList  # noqa: E402
+from mps_warp.scene.lattice import WEIGHTS, LatticeConstants  # noqa: E402
+from mps_warp.physics.neighbours import NeighbourList  # noqa: E402
 
 N = 96  # lattice of N x N
 WAVELENGTH = 32  # spacings

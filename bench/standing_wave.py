@@ -31,9 +31,9 @@ import numpy as np
 from scipy.optimize import curve_fit
 
 from mps_warp.case import parse_case
-from mps_warp.geometry import FLUID
-from mps_warp.report import zero_upcrossings
-from mps_warp.solver import Solver
+from mps_warp.scene.particles import FLUID
+from mps_warp.analysis.report import zero_upcrossings
+from mps_warp.physics.solver import Solver
 
 G = 9.81
 

@@ -23,8 +23,8 @@ import os
 import numpy as np
 
 from mps_warp.case import load_case
-from mps_warp.geometry import FLUID
-from mps_warp.solver import Solver
+from mps_warp.scene.particles import FLUID
+from mps_warp.physics.solver import Solver
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 BINS = np.array([0.0, 0.04, 0.08, 0.12, 0.16, 0.2, 0.25, 0.3, 0.4])  # depth below the still level [m]

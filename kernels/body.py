@@ -2,7 +2,7 @@
 
 import warp as wp
 
-from .kinds import DUMMY, FLUID
+from .codes import DUMMY, FLUID
 from .weight import weight
 
 wp.set_module_options({"enable_backward": False})

@@ -2,7 +2,7 @@
 
 import warp as wp
 
-from .kinds import FLUID
+from .codes import FLUID
 
 wp.set_module_options({"enable_backward": False})
 

@@ -106,13 +106,6 @@ def cell_ranges(keys: wp.array(dtype=wp.int32), n: int, cells: int, start: wp.ar
 # 0.24 + 0.26 ms per cycle at 2,192 particles). On the cell levels each direction is one fused pass that
 # recomputes the pre-smoothed z where it is needed.
 @wp.kernel
-def inverse_diagonal(r: wp.array(dtype=Any), diag: wp.array(dtype=Any), z: wp.array(dtype=Any)):
-    """z = D^-1 r (the Jacobi preconditioner as an object)."""
-    i = wp.tid()
-    z[i] = r[i] / diag[i]
-
-
-@wp.kernel
 def scale_by(wd: wp.array(dtype=Any), r: wp.array(dtype=Any), z: wp.array(dtype=Any)):
     """z = wd r (one damped-Jacobi sweep from zero, wd = omega / diag)."""
     i = wp.tid()

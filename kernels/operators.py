@@ -2,7 +2,8 @@
 
 import warp as wp
 
-from .kinds import DUMMY, FLUID
+from .codes import (CORRECTION_ALL, CORRECTION_SURFACE, DUMMY, FLUID, GRADIENT_CAPPED, GRADIENT_DIFFERENCE,
+                    GRADIENT_SYMMETRIC, GRADIENT_SYMMETRIC_RELATIVE)
 from .weight import weight
 
 wp.set_module_options({"enable_backward": False})
@@ -58,17 +59,6 @@ def velocity_divergence(
         if w > 0.0:
             s += wp.dot(v[j] - vi, r) / (d * d) * w
     div[i] = coefficient * s
-
-
-GRADIENT_SYMMETRIC = wp.constant(0)  # eq. (5): (P_j + P_i), conserves momentum
-GRADIENT_MINIMUM = wp.constant(1)  # Koshizuka & Oka (1996): (P_j - min P), first-order consistent
-GRADIENT_SYMMETRIC_RELATIVE = wp.constant(2)  # (P_j + P_i - 2 min P): eq. (5) relative to the local minimum
-GRADIENT_CAPPED = wp.constant(3)  # (P_j - P_i + 2 min(P_i, cap)): eq. (5) where P_i <= cap, its repulsion capped below
-GRADIENT_DIFFERENCE = wp.constant(4)  # (P_j - P_i): no pairwise repulsion (needs particle shifting)
-
-CORRECTION_NONE = wp.constant(0)
-CORRECTION_SURFACE = wp.constant(1)  # the first-order correction at free-surface particles only
-CORRECTION_ALL = wp.constant(2)
 
 
 @wp.kernel

@@ -11,13 +11,10 @@ from typing import Any
 
 import warp as wp
 
-from .kinds import DUMMY, carries_pressure
+from .codes import DUMMY, SOURCE_MIXED, carries_pressure
 from .weight import weight
 
 wp.set_module_options({"enable_backward": False})
-
-SOURCE_DENSITY = wp.constant(0)  # eq. (9)
-SOURCE_MIXED = wp.constant(1)  # eq. (10)
 
 
 @wp.func

@@ -5,7 +5,7 @@ pressure-proportional repulsion of eq. (5), which acts on a sheared arrangement 
 
 import warp as wp
 
-from .kinds import FLUID
+from .codes import FLUID
 from .weight import weight
 
 wp.set_module_options({"enable_backward": False})

@@ -2,13 +2,10 @@
 
 import warp as wp
 
-from .kinds import carries_pressure
+from .codes import SURFACE_BY_DENSITY, carries_pressure
 from .weight import weight
 
 wp.set_module_options({"enable_backward": False})
-
-SURFACE_BY_DENSITY = wp.constant(0)
-SURFACE_BY_ASYMMETRY = wp.constant(1)
 
 
 @wp.func

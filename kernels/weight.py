@@ -2,10 +2,10 @@
 
 import warp as wp
 
+from .codes import WEIGHT_ORIGINAL
+
 wp.set_module_options({"enable_backward": False})
 
-WEIGHT_NON_SINGULAR = wp.constant(0)
-WEIGHT_ORIGINAL = wp.constant(1)
 
 # The original kernel (3) is singular at r = 0; distances are floored at this fraction of re.
 ORIGINAL_MIN_DISTANCE = wp.constant(1.0e-3)

@@ -1,10 +1,38 @@
-"""mps-warp: a Moving Particle Semi-implicit (MPS) solver for waves and floating bodies, in NVIDIA Warp."""
+"""mps-warp: a Moving Particle Semi-implicit (MPS) solver for waves and floating bodies, in NVIDIA Warp.
+
+Subpackages, in the one direction their imports flow: `case` (the case file) -> `scene` (the particles on their
+lattice) -> `runtime` (the state, the launch policy) -> `physics` (the solver and its stages) -> `io` (the run
+loop and its files) -> `analysis` (reports and comparisons); `cli` on top. The Warp kernels are `mps_warp.kernels`
+(the repository's top-level kernels/ folder)."""
 
 __version__ = "0.1.0"
+
+import importlib.util as _util
+import os as _os
+import sys as _sys
 
 import warp as _wp
 
 _wp.config.log_level = _wp.LOG_WARNING  # hide Warp's banner and module-load lines
+
+
+def _find_kernels() -> None:
+    """`mps_warp.kernels` is the repository's kernels/ folder: installed there by pip (pyproject.toml), and found
+    there when the package is used from a source tree that no install maps (e.g. PYTHONPATH=repo)."""
+    if _util.find_spec(__name__ + ".kernels") is not None:
+        return
+    folder = _os.path.join(_os.path.dirname(_os.path.dirname(_os.path.abspath(__file__))), "kernels")
+    init = _os.path.join(folder, "__init__.py")
+    if not _os.path.exists(init):
+        raise ImportError(f"mps_warp.kernels not found: neither installed nor at {folder}")
+    spec = _util.spec_from_file_location(__name__ + ".kernels", init, submodule_search_locations=[folder])
+    module = _util.module_from_spec(spec)
+    _sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    globals()["kernels"] = module
+
+
+_find_kernels()
 
 from .case import Case, load_case, parse_case  # noqa: E402
 from .errors import CaseError, SimulationError  # noqa: E402

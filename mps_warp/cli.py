@@ -51,17 +51,17 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         if args.command == "keys":
-            from .schema import markdown
+            from .case.schema import markdown
 
             print(markdown())
             return 0
         if args.command == "report":
-            from .report import report
+            from .analysis.report import report
 
             report(args.run, args.png)
             return 0
         if args.command == "compare":
-            from .compare import EXIT_DIFFERENT, compare
+            from .analysis.compare import EXIT_DIFFERENT, compare
 
             agree, _ = compare(args.run_a, args.run_b, args.start, args.amplitude, args.phase)
             return 0 if agree else EXIT_DIFFERENT
@@ -69,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
             if args.case is not None or args.overrides or args.out is not None:
                 raise CaseError("--restart DIR continues the run in DIR with its own case: give no CASE, --set "
                                 "or --out with it")
-            from .simulation import restart_run
+            from .io.run import restart_run
 
             restart_run(args.restart, device=args.device, progress=not args.no_progress,
                         checkpoint_every=args.checkpoint_every)
@@ -81,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
         case = load_case(args.case, args.overrides)
         if args.command == "check":
             return _check(case)
-        from .simulation import run_case
+        from .io.run import run_case
 
         run_case(case, device=args.device, out=args.out, progress=not args.no_progress,
                  checkpoint_every=args.checkpoint_every)
@@ -95,8 +95,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _check(case) -> int:
-    from .geometry import build_particles, fluid_height
-    from .timestep import check_time_step, step_limits, velocity_scale
+    from .case.limits import check_time_step, deep_water_warnings, step_limits, velocity_scale
+    from .scene.particles import build_particles, fluid_height
 
     particles = build_particles(case)
     h = fluid_height(particles, case.spacing)
@@ -105,8 +105,6 @@ def _check(case) -> int:
     print(f"velocity scale {velocity_scale(case, h):.4g} m/s; dt = {case.time.dt:g} s; limits: "
           + ", ".join(f"{k} {v:.4g} s" for k, v in step_limits(case, h).items()))
     check_time_step(case, h)
-    from .solver import deep_water_warnings
-
     for warning in deep_water_warnings(case, h):
         print(f"warning: {warning}")
     print("ok")

@@ -1,37 +1,33 @@
-"""Every test that takes `device` runs once per available Warp device (cpu always, cuda:0 when present)."""
+"""Fixtures and markers shared by the tests (helpers that are not fixtures: tests/support.py).
 
-import os
+- `device`: a test that takes it runs once per available Warp device (cpu always, cuda:0 when present); the CUDA
+  instance carries the `cuda` marker.
+- `cuda_device`: the CUDA device; a test that takes it is marked `cuda` and skipped where there is none.
+- markers: `cuda` (runs on a GPU: `pytest -m cuda` on the GPU machine), `slow` (a case run for many steps,
+  over about 20 s on one CPU thread: `pytest -m "not slow"` for a quick pass).
+"""
 
-import numpy as np
 import pytest
-import warp as wp
 
 import mps_warp  # noqa: F401  (quiets Warp's log)
-
-wp.init()
-DEVICES = ["cpu"] + (["cuda:0"] if wp.is_cuda_available() else [])
+from support import DEVICES, HAS_CUDA
 
 
 def pytest_generate_tests(metafunc):
     if "device" in metafunc.fixturenames:
-        metafunc.parametrize("device", DEVICES)
+        params = [pytest.param(d, marks=[pytest.mark.cuda] if d.startswith("cuda") else [], id=d) for d in DEVICES]
+        metafunc.parametrize("device", params)
+
+
+def pytest_collection_modifyitems(config, items):
+    skip = pytest.mark.skip(reason="no CUDA device here")
+    for item in items:
+        if "cuda_device" in item.fixturenames:
+            item.add_marker(pytest.mark.cuda)
+            if not HAS_CUDA:
+                item.add_marker(skip)
 
 
 @pytest.fixture
 def cuda_device():
-    if not wp.is_cuda_available():
-        pytest.skip("no CUDA device here")
     return "cuda:0"
-
-
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-CASES = os.path.join(REPO, "cases")
-
-
-def lattice_block(nx: int, ny: int, spacing: float) -> np.ndarray:
-    """Positions (N, 3) of an nx x ny square lattice, cell-centred at (i + 1/2) spacing."""
-    i, j = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
-    x = np.zeros((nx * ny, 3))
-    x[:, 0] = (i.ravel() + 0.5) * spacing
-    x[:, 1] = (j.ravel() + 0.5) * spacing
-    return x

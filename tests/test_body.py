@@ -8,13 +8,14 @@ import warnings
 import numpy as np
 import pytest
 
-from conftest import CASES
-from mps_warp.analysis import hydrostatic_heel_moment
-from mps_warp.body import RigidBody, integrate, polygon_moments
+from support import CASES, integrate
+from mps_warp.analysis.validation import hydrostatic_heel_moment
+from mps_warp.physics.bodies import RigidBody
+from mps_warp.scene.polygons import polygon_moments
 from mps_warp.case import load_case
 from mps_warp.errors import CaseError
-from mps_warp.geometry import FLUID, build_particles
-from mps_warp.solver import Solver
+from mps_warp.scene.particles import FLUID, build_particles
+from mps_warp.physics.solver import Solver
 
 HEEL = os.path.join(CASES, "static_heel.toml")
 
@@ -120,6 +121,7 @@ def _mean_over_last_half(case, device):
     return s, rows, rows[len(rows) // 2:].mean(axis=0)
 
 
+@pytest.mark.slow
 def test_static_heel_restoring_moment(device):
     """The box held at 10 degrees in still water (l0 = 0.01 m, draft 5 spacings, one radius of 3.1 l0): the fluid's
     moment about the cog against hydrostatics. Measured on the CPU (docs/bodies.md): moment -3.9 / -1.4 / +2.7 %
@@ -137,6 +139,7 @@ def test_static_heel_restoring_moment(device):
     assert np.all(rows[:, 2] == rows[0, 2])  # held
 
 
+@pytest.mark.slow
 def test_upright_neutral_box_stays_put(device):
     """Neutrally buoyant (15 kg/m, draft 0.05 m), symmetric and upright, free in surge, heave and roll."""
     case = load_case(HEEL, ["body[0].angle=0", "body[0].roll=free", "body[0].heave=free", "body[0].surge=free",
@@ -155,7 +158,7 @@ def test_upright_neutral_box_stays_put(device):
 
 
 def test_decay_figures_of_a_damped_sinusoid():
-    from mps_warp.body_report import decay_figures
+    from mps_warp.analysis.body_report import decay_figures
 
     t = np.linspace(0.0, 5.0, 5001)
     period, decrement, level = 0.9, 0.3, 0.01
@@ -177,6 +180,7 @@ DECAY_SCHEMES = {"eq5": [],
 DECAY_BANDS = {"eq5": ((0.79, 0.87), (1.2, 1.85)), "difference": ((0.85, 0.95), (0.44, 0.72))}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scheme", list(DECAY_SCHEMES))
 def test_roll_decay_at_a_coarse_spacing(device, scheme):
     """cases/roll_decay_coarse.toml (l0 = 0.02 m, draft 2.5 spacings, 2 s, one radius of 3.1 l0): the angle decays
@@ -188,7 +192,7 @@ def test_roll_decay_at_a_coarse_spacing(device, scheme):
     (2.1 / 4.0 l0) the same five runs spread from 0.91 to 1.19 s: that case was chaotic, and its CUDA half failed on
     the H100. The difference scheme (CPU, 2026-12-16, ppe.tolerance 5e-7, 7e-7, 1e-6, 2e-6): 0.8925-0.9020 s,
     0.549-0.596, the swing after 1 s at most 0.36-0.38 of the release; its CUDA half has not yet run on a GPU."""
-    from mps_warp.body_report import decay_figures
+    from mps_warp.analysis.body_report import decay_figures
 
     case = load_case(os.path.join(CASES, "roll_decay_coarse.toml"), DECAY_SCHEMES[scheme])
     s = Solver(case, device)
@@ -215,7 +219,7 @@ def test_roll_decay_at_a_coarse_spacing(device, scheme):
 def test_decay_figures_ignore_the_noise_after_the_decay():
     """A strongly damped sinusoid that has decayed below 5 % of the release, then 1-degree wiggles of another
     period (what the paper-scale decay on the H100 showed after 4 s): the figures come from the decay alone."""
-    from mps_warp.body_report import decay_figures
+    from mps_warp.analysis.body_report import decay_figures
 
     t = np.linspace(0.0, 5.0, 5001)
     period, decrement = 0.9, 1.2
@@ -284,7 +288,7 @@ def test_two_bodies_in_one_tank_and_their_output(tmp_path):
     import h5py
 
     from mps_warp.cli import main
-    from mps_warp.output import BODY_FIELDS
+    from mps_warp.io.output import BODY_FIELDS
 
     path = tmp_path / "two.toml"
     path.write_text(TWO_BODIES)
@@ -314,7 +318,7 @@ def test_wall_layers_in_the_tank_and_the_body():
     """walls.wall_layers = 2: the two outer solid layers of the tank and of a body are WALL (in the PPE), the dummy
     layers behind them complete the supports (wall_layers + ceil(re) - 1 solid layers), every dummy's parent is a
     wall particle of its own group."""
-    from mps_warp.geometry import DUMMY, WALL, dummy_layers, solid_layers
+    from mps_warp.scene.particles import DUMMY, WALL, dummy_layers, solid_layers
 
     one, two = (build_particles(load_case(HEEL, ["body[0].angle=0", f"walls.wall_layers={k}"])) for k in (1, 2))
     case = load_case(HEEL, ["walls.wall_layers=2"])

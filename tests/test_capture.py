@@ -6,10 +6,10 @@ import os
 
 import numpy as np
 
-from conftest import CASES
+from support import CASES
 from mps_warp.case import load_case
-from mps_warp.neighbours import column_array
-from mps_warp.solver import Solver
+from mps_warp.physics.neighbours import column_array
+from mps_warp.physics.solver import Solver
 import warp as wp
 
 # The paper's rolling box at a coarse spacing: a wavemaker, a free body, gauges, shifting and collisions, so
@@ -61,5 +61,4 @@ def test_cuda_captured_step_matches_plain_launches(cuda_device):
     _assert_same(a, b)
     assert not captured.warnings
     # one graph a step: the paddle's and the body's per-step values come through mps_warp/upload.py
-    assert sorted(captured._graphs) == [k for k, (capturable, _) in enumerate(captured.segments) if capturable]
-    assert len(captured.segments) == 1 and len(captured._graphs) == 1 and not plain._graphs
+    assert captured.runner.graph.graph is not None and plain.runner.graph.graph is None

@@ -4,23 +4,10 @@ import os
 
 import pytest
 
-from conftest import CASES
+from support import CASES, MINIMAL
 from mps_warp import CaseError, load_case, parse_case
-from mps_warp.schema import markdown
+from mps_warp.case.schema import markdown
 
-MINIMAL = """
-[particles]
-spacing = 0.01
-[time]
-end = 0.1
-dt = 0.001
-[tank]
-width = 0.2
-height = 0.2
-[[fluid]]
-x = [0.0, 0.1]
-y = [0.0, 0.1]
-"""
 
 
 def test_defaults_fill_every_key():

@@ -5,9 +5,9 @@ import os
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from conftest import CASES
+from support import CASES
 from mps_warp import CaseError, parse_case
-from mps_warp.schema import LIST_SECTIONS, SECTIONS
+from mps_warp.case.schema import LIST_SECTIONS, SECTIONS
 
 SHIPPED = [open(os.path.join(CASES, n)).read() for n in sorted(os.listdir(CASES)) if n.endswith(".toml")]
 KEYS = [f"{s}.{k.name}" for s, (_, keys) in SECTIONS.items() for k in keys]
@@ -26,9 +26,9 @@ def load(text, overrides=()):
         case = parse_case(text, list(overrides))
         if case.spacing < 2e-3:  # keep the property test fast; the size guard has its own test
             return
-        from mps_warp.geometry import build_particles, fluid_height
-        from mps_warp.timestep import check_time_step
-        from mps_warp.wavemaker import paddle_motion
+        from mps_warp.scene.particles import build_particles, fluid_height
+        from mps_warp.case.limits import check_time_step
+        from mps_warp.physics.wavemaker import paddle_motion
 
         particles = build_particles(case)
         check_time_step(case, fluid_height(particles, case.spacing))
@@ -41,7 +41,7 @@ def test_huge_lattice_is_refused():
     import pytest
 
     with pytest.raises(CaseError, match="particles.spacing = 1e-05 m makes a lattice of"):
-        from mps_warp.geometry import build_particles
+        from mps_warp.scene.particles import build_particles
         build_particles(parse_case(SHIPPED[0], ["particles.spacing=1e-5"]))
 
 

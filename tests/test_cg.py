@@ -6,9 +6,9 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 import warp as wp
 
-from mps_warp.cg import ConjugateGradient
+from mps_warp.physics.cg import ConjugateGradient
 from mps_warp.kernels import pressure as pk
-from mps_warp.kernels.multigrid import inverse_diagonal as pk_jacobi
+from support import inverse_diagonal as pk_jacobi
 
 
 class CSROperator:
@@ -134,7 +134,7 @@ def test_cg_reports_non_convergence(device):
 @pytest.mark.parametrize("count", [1, 7, 1000, 1024, 1025, 20001, 1024**2 + 5])
 def test_dot_matches_numpy(device, count):
     """One tile, several (two passes), and over DOT_TILE^2 elements (three passes): a.b and a.c."""
-    from mps_warp.cg import Dot, pass_blocks
+    from mps_warp.physics.cg import Dot, pass_blocks
 
     rng = np.random.default_rng(count)
     a, b, c = (rng.normal(size=count) for _ in range(3))

@@ -6,7 +6,7 @@ import sys
 import pytest
 
 from mps_warp.cli import main
-from test_case import MINIMAL
+from support import MINIMAL
 
 
 def write(tmp_path, text, name="case.toml"):
@@ -76,6 +76,7 @@ def test_deep_water_with_a_small_density_radius_is_warned(tmp_path, capsys, over
     assert main(shallow) == 0 and "warning" not in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_readme_default_case_runs_to_its_end(tmp_path, capsys):
     """README's first command, `mps-warp run cases/dam_break.toml`, runs the default case to its end time (0.5 s;
     test_dam_break stops at T = 2.6, 0.26 s). On 2026-12-16 a step check too strict stopped it at t = 0.266 s, with
@@ -83,7 +84,7 @@ def test_readme_default_case_runs_to_its_end(tmp_path, capsys):
     worker thread anyway)."""
     import h5py
 
-    from conftest import CASES
+    from support import CASES
 
     out = tmp_path / "dam_break"
     assert main(["run", f"{CASES}/dam_break.toml", "--out", str(out), "--no-progress", "--set", "output.vtk=false"]) == 0

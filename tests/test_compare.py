@@ -8,8 +8,8 @@ import pytest
 
 from mps_warp.case import load_case
 from mps_warp.cli import main
-from mps_warp.compare import EXIT_DIFFERENT, compare
-from mps_warp.wavemaker import regular_wave
+from mps_warp.analysis.compare import EXIT_DIFFERENT, compare
+from mps_warp.physics.wavemaker import regular_wave
 
 CASE = load_case("cases/rolling_box.toml")
 WAVE = regular_wave(CASE)

@@ -4,10 +4,10 @@ import os
 
 import numpy as np
 
-from conftest import CASES
-from mps_warp.analysis import compare_front, dam_break_front
+from support import CASES
+from mps_warp.analysis.validation import compare_front, dam_break_front
 from mps_warp.case import load_case
-from mps_warp.solver import Solver
+from mps_warp.physics.solver import Solver
 
 
 def test_surge_front_against_martin_moyce(device):

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 import warp as wp
 
-from conftest import CASES
+from support import CASES
 from mps_warp.case import load_case
 from mps_warp.errors import SimulationError
-from mps_warp.geometry import FLUID
-from mps_warp.solver import Solver
+from mps_warp.scene.particles import FLUID
+from mps_warp.physics.solver import Solver
 
 HYDRO = os.path.join(CASES, "hydrostatic.toml")
 
@@ -57,7 +57,7 @@ def test_runaway_velocity_stops_the_step_that_outruns_the_list(device):
 def test_runaway_velocity_stops_before_the_step(device):
     s = _solver(device)
     s.step()
-    s.max_speed = 10.0  # as the health check of a step would have measured it
+    s.clock.max_speed = 10.0  # as the health check of a step would have measured it
     with pytest.raises(SimulationError, match="runaway velocity: max \\|v\\| = .* more than half the neighbour skin"):
         s.step()
 
@@ -86,7 +86,7 @@ def test_sway_adds_the_frame_acceleration():
     case = load_case(os.path.join(CASES, "extreme", "sloshing_resonant.toml"))
     s = Solver(case, "cpu")
     omega = 2 * math.pi / 1.082
-    g = s.frame_gravity(0.2)
+    g = s.frame.gravity(0.2)
     assert g[0] == pytest.approx(0.01 * omega**2 * math.sin(omega * 0.2), rel=1e-6)
     assert g[1] == pytest.approx(-9.81, rel=1e-6)
 
@@ -104,8 +104,8 @@ def test_health_check_counts_and_maximum_against_numpy(device):
     more than HEALTH_THREADS, with non-finite, escaped, dummy and surface particles: the counts and the largest fluid
     speed equal numpy's."""
     from mps_warp.kernels import integration as ik
-    from mps_warp.kernels.kinds import DUMMY, FLUID
-    from mps_warp.solver import HEALTH_THREADS
+    from mps_warp.kernels.codes import DUMMY, FLUID
+    from mps_warp.physics.solver import HEALTH_THREADS
 
     rng = np.random.default_rng(5)
     n = 10_000

@@ -8,7 +8,7 @@ import os
 import numpy as np
 import pytest
 
-from golden_cases import FIELDS, GOLDEN, GOLDEN_CASES, golden_run
+from support import FIELDS, GOLDEN, GOLDEN_CASES, golden_run
 
 DIAGNOSTICS = ("time", "dt", "cg_iterations", "cg_residual", "max_velocity", "surface_count", "paddle", "gauges",
                "bodies")

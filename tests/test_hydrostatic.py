@@ -5,10 +5,10 @@ import os
 import numpy as np
 import pytest
 
-from conftest import CASES
-from mps_warp.analysis import column_packing, hydrostatic_check
+from support import CASES
+from mps_warp.analysis.validation import column_packing, hydrostatic_check
 from mps_warp.case import load_case
-from mps_warp.solver import Solver
+from mps_warp.physics.solver import Solver
 
 
 def test_hydrostatic_pressure_and_level(device):

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from mps_warp.lattice import LatticeConstants, lattice_offsets, weight
+from mps_warp.scene.lattice import LatticeConstants, lattice_offsets, weight
 
 
 def test_weight_functions():

@@ -7,13 +7,13 @@ import scipy.sparse as sp
 import warp as wp
 
 from mps_warp.case import parse_case
-from mps_warp.cg import ConjugateGradient
+from mps_warp.physics.cg import ConjugateGradient
 from mps_warp.kernels import multigrid as mk
 from mps_warp.kernels import pressure as pk
-from mps_warp.multigrid import Jacobi, Multigrid
-from mps_warp.solver import Solver
+from mps_warp.physics.multigrid import Multigrid
+from mps_warp.physics.solver import Solver
 
-from test_ppe import SMALL
+from support import SMALL, Jacobi
 
 DEEP = """
 [particles]

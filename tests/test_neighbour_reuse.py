@@ -9,9 +9,9 @@ import os
 import numpy as np
 import warp as wp
 
-from conftest import CASES
+from support import CASES
 from mps_warp.case import load_case
-from mps_warp.solver import Solver
+from mps_warp.physics.solver import Solver
 
 # The dam break at a coarse spacing: a surge front at ~2 m/s moves some particles a fifth of l0 a step.
 DAM = ["particles.spacing=0.02", "time.dt=0.001", "output.vtk=false"]
@@ -31,7 +31,7 @@ def listed_pairs(s: Solver) -> set:
 
 def test_kept_list_holds_every_pair_within_the_radius(device):
     s = Solver(load_case(os.path.join(CASES, "dam_break.toml"), DAM), device)
-    radius = s.list_radius - s.case.mps.neighbour_skin * s.case.spacing  # the largest kernel radius
+    radius = s.nlist.radius - s.nlist.skin  # the largest kernel radius
     steps = 60
     for _ in range(steps):
         before = s.state.x.numpy()
@@ -51,7 +51,7 @@ def test_a_list_outrun_inside_a_step_makes_the_step_be_taken_again(device):
     the list still holds every pair at the start and the end of every step."""
     s = Solver(load_case(os.path.join(CASES, "dam_break.toml"), DAM), device)
     s.nlist.half_skin = 1.0e9  # never stale before a step
-    radius = s.list_radius - s.case.mps.neighbour_skin * s.case.spacing
+    radius = s.nlist.radius - s.nlist.skin
     for _ in range(40):
         before = s.state.x.numpy()
         s.step()
@@ -72,9 +72,9 @@ def test_list_is_built_again_when_a_particle_moves_far(device):
     fluid = int(np.nonzero(s.state.kind.numpy() == 0)[0][len(x) // 3])
     x[fluid, 0] += 0.46 * s.case.mps.neighbour_skin * s.case.spacing  # past 0.9 of half the skin
     s.state.x.assign(wp.array(x, dtype=wp.vec3, device="cpu"))
-    s.nlist.update(s.state.x, s.state.v, s.case.time.dt, s.g)
+    s.nlist.update(s.state.x, s.state.v, s.case.time.dt, s.clock.g)
     assert int(s.nlist.builds.numpy()[0]) == builds + 1
-    s.nlist.update(s.state.x, s.state.v, s.case.time.dt, s.g)
+    s.nlist.update(s.state.x, s.state.v, s.case.time.dt, s.clock.g)
     assert int(s.nlist.builds.numpy()[0]) == builds + 1  # and kept again from there
 
 

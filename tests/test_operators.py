@@ -4,11 +4,12 @@ import numpy as np
 import pytest
 import warp as wp
 
-from conftest import lattice_block
+from support import lattice_block
 from mps_warp.kernels import neighbours as nk
 from mps_warp.kernels import operators as ok
-from mps_warp.lattice import LatticeConstants
-from mps_warp.neighbours import NeighbourList
+from mps_warp.kernels.codes import CORRECTIONS, GRADIENTS
+from mps_warp.scene.lattice import LatticeConstants
+from mps_warp.physics.neighbours import NeighbourList
 
 L0 = 0.01
 NX = NY = 16
@@ -68,9 +69,7 @@ def test_gradient_of_linear_field_is_exact(device, form):
     p = wp.array((a * x[:, 0] + b * x[:, 1] + c).astype(np.float32), dtype=float, device=device)
     grad = wp.zeros(len(x), dtype=wp.vec3, device=device)
     flags = wp.zeros(len(x), dtype=wp.int32, device=device)
-    code = {"symmetric": ok.GRADIENT_SYMMETRIC, "minimum": ok.GRADIENT_MINIMUM,
-            "symmetric_relative": ok.GRADIENT_SYMMETRIC_RELATIVE, "capped": ok.GRADIENT_CAPPED,
-            "difference": ok.GRADIENT_DIFFERENCE}[form]
+    code = GRADIENTS[form]
     wp.launch(ok.pressure_gradient, len(x), inputs=[xa, p, kind, nl.neighbours, nl.count, lat.re_gradient, 0,
                                                     lat.pressure_gradient_coefficient, code, 1, 0, flags, 100.0, grad],
               device=device)
@@ -92,9 +91,9 @@ def test_gradient_at_the_free_surface(device, correction):
     p = wp.array((-b * (x[:, 1] - x[:, 1].max())).astype(np.float32), dtype=float, device=device)
     flags = wp.array(top.astype(np.int32), dtype=wp.int32, device=device)
     grad = wp.zeros(len(x), dtype=wp.vec3, device=device)
-    code = {"none": ok.CORRECTION_NONE, "surface": ok.CORRECTION_SURFACE, "all": ok.CORRECTION_ALL}[correction]
+    code = CORRECTIONS[correction]
     wp.launch(ok.pressure_gradient, len(x), inputs=[xa, p, kind, nl.neighbours, nl.count, lat.re_gradient, 0,
-                                                    lat.pressure_gradient_coefficient, ok.GRADIENT_SYMMETRIC, 1,
+                                                    lat.pressure_gradient_coefficient, GRADIENTS["symmetric"], 1,
                                                     code, flags, 100.0, grad], device=device)
     g = grad.numpy()
     surface_y = g[top & middle, 1] / -b

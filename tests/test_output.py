@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from mps_warp.cli import main
-from test_case import MINIMAL
+from support import MINIMAL
 
 RUN = MINIMAL.replace("end = 0.1\ndt = 0.001", "end = 0.02\ndt = 0.001\nvelocity_scale = 1.0") + """
 [output]
@@ -77,14 +77,14 @@ def test_failed_run_is_marked_failed_and_keeps_what_was_written(tmp_path, capsys
         assert list(f["frames/time"][:]) == [0.0]
     with h5py.File(out / "checkpoint.h5") as f:  # the state before the failed step, ready for --restart
         assert f.attrs["step"] == 0 and f.attrs["time"] == 0.0
-        np.testing.assert_array_equal(f["state/v"][:], 0.0)
+        np.testing.assert_array_equal(f["state/particles/v"][:], 0.0)
 
 
 def test_a_frame_that_cannot_be_written_fails_the_run(tmp_path, monkeypatch, capsys):
     """Frames are written on a worker thread: its error still stops the run with a message and exit status, and
     the frames written before it stay listed in the series."""
     pytest.importorskip("pyvista")
-    from mps_warp.output import RunOutput
+    from mps_warp.io.output import RunOutput
 
     real = RunOutput._write_vtp
 
@@ -112,7 +112,7 @@ def test_frames_hold_the_state_of_their_time(tmp_path, monkeypatch):
     solver's arrays are what to_numpy views)."""
     pv = pytest.importorskip("pyvista")
     import time as _time
-    from mps_warp.output import RunOutput
+    from mps_warp.io.output import RunOutput
 
     real = RunOutput._write_vtp
 

@@ -3,8 +3,8 @@
 import numpy as np
 
 from mps_warp.case import parse_case
-from mps_warp.solver import Solver
-from test_ppe import SMALL
+from mps_warp.physics.solver import Solver
+from support import SMALL
 
 
 def run(device, steps=10):

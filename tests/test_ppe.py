@@ -4,24 +4,11 @@ import numpy as np
 import pytest
 import warp as wp
 
+from support import SMALL
 from mps_warp.case import parse_case
-from mps_warp.lattice import weight
-from mps_warp.solver import Solver
+from mps_warp.scene.lattice import weight
+from mps_warp.physics.solver import Solver
 
-SMALL = """
-[particles]
-spacing = 0.02
-[time]
-end = 0.01
-dt = 0.001
-velocity_scale = 1.0
-[tank]
-width = 0.3
-height = 0.3
-[[fluid]]
-x = [0.0, 0.3]
-y = [0.0, 0.2]
-"""
 
 
 def test_operator_matches_independent_matrix(device):
@@ -73,7 +60,7 @@ def test_source_term_is_eq_10(device, term):
     for name in ("neighbours", "viscosity", "predictor", "density", "surface", "divergence", "pressure_assembly"):
         getattr(s, name)(dt)
     L = s.lattice
-    n, div, b = s.state.n.numpy(), s.div.numpy(), s.pressure.b.numpy()
+    n, div, b = s.state.n.numpy(), s.work.div.numpy(), s.pressure.b.numpy()
     unknown = (s.particles.kind != 2) & (s.state.surface.numpy() == 0)
     rho, gamma = 1000.0, 0.3
     compression = (n - L.n0) / L.n0
@@ -90,7 +77,7 @@ def test_source_term_is_eq_10(device, term):
 def test_dummy_pressure_wall_and_hydrostatic(device):
     """walls.dummy_pressure: 'wall' copies the parent wall particle's pressure into each dummy; 'hydrostatic' adds
     rho g . (x_dummy - x_wall), i.e. rho |g| times the depth of the dummy under its wall particle."""
-    from mps_warp.geometry import DUMMY
+    from mps_warp.scene.particles import DUMMY
 
     for mode in ("wall", "hydrostatic"):
         s = Solver(parse_case(SMALL + f"[walls]\ndummy_pressure = '{mode}'\n"), device)

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 import warp as wp
 
-from conftest import CASES
+from support import CASES
 from mps_warp.case import load_case
-from mps_warp.geometry import PISTON
-from mps_warp.solver import Solver
+from mps_warp.scene.particles import PISTON
+from mps_warp.physics.solver import Solver
 
 # The paper's rolling box at a coarse spacing: a wavemaker (moving wall particles with their rest positions), a
 # beach, a body (its particle list) and dummies (their parents) in one case.
@@ -33,7 +33,7 @@ def test_reorder_sorts_by_cell_and_every_array_follows(device):
     assert np.array_equal(np.sort(ids), np.arange(p.count))
     x = st.x.numpy()
     # sorted by cell, column by column (cells of the neighbour list's radius)
-    h = s.list_radius
+    h = s.nlist.radius
     ny = math.ceil((p.upper[1] - p.lower[1]) / h)
     cell = np.floor((x[:, 0] - p.lower[0]) / h).astype(int) * ny + np.floor((x[:, 1] - p.lower[1]) / h).astype(int)
     assert np.all(np.diff(cell) >= 0)
@@ -43,8 +43,8 @@ def test_reorder_sorts_by_cell_and_every_array_follows(device):
     parent = st.parent.numpy()
     has = parent >= 0
     assert has.any() and np.array_equal(ids[parent[has]], p.parent[ids[has]])
-    assert np.array_equal(s.group.numpy(), p.group[ids]) and (p.group[ids] == PISTON).any()
-    np.testing.assert_array_equal(s.rest.numpy(), p.x.astype(np.float32)[ids])
+    assert np.array_equal(s.walls.group.numpy(), p.group[ids]) and (p.group[ids] == PISTON).any()
+    np.testing.assert_array_equal(s.walls.rest.numpy(), p.x.astype(np.float32)[ids])
     for b, index in zip(s.bodies, p.body_index):
         assert np.array_equal(ids[b.index.numpy()], index)
     # neighbours now sit close in memory: the mean |j - i| over the neighbour list falls

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from mps_warp.report import analyse_gauge, fitted_wavenumber, reflection, zero_upcrossings
-from mps_warp.waves import PistonWave
+from mps_warp.analysis.report import analyse_gauge, fitted_wavenumber, reflection, zero_upcrossings
+from mps_warp.physics.waves import PistonWave
 
 WAVE = PistonWave(height=0.029, period=0.8, depth=0.9, ramp_periods=2.0)
 

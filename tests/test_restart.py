@@ -11,7 +11,7 @@ import h5py
 import numpy as np
 import pytest
 
-from conftest import CASES
+from support import CASES
 from mps_warp.cli import main
 
 CASE = os.path.join(CASES, "hydrostatic.toml")
@@ -99,7 +99,7 @@ def test_same_steps_twice_are_identical_on_every_device(device):
     """Determinism on each device (CUDA included: the dot products and the multigrid sum in a fixed order and
     the kernels gather, no float atomics): 40 steps of a body in still water, twice, bit for bit."""
     from mps_warp.case import load_case
-    from mps_warp.solver import Solver
+    from mps_warp.physics.solver import Solver
 
     def run():
         case = load_case(os.path.join(CASES, "roll_decay_coarse.toml"), ["time.end=0.04"])
@@ -116,9 +116,9 @@ def test_same_steps_twice_are_identical_on_every_device(device):
 def through_checkpoint(folder, case, steps: int):
     """A run of `case` for `steps` steps that writes a checkpoint in `folder`, and a new Solver restarted from it:
     (the restarted solver, the checkpoint's state arrays)."""
-    from mps_warp.checkpoint import load_state, read_checkpoint, write_checkpoint
-    from mps_warp.output import RunOutput
-    from mps_warp.solver import Solver
+    from mps_warp.io.checkpoint import read_checkpoint, write_checkpoint
+    from mps_warp.io.output import RunOutput
+    from mps_warp.physics.solver import Solver
 
     first = Solver(case, "cpu")
     out = RunOutput(folder, first, "cpu")
@@ -128,7 +128,7 @@ def through_checkpoint(folder, case, steps: int):
     out.close("running")
     case2, attrs, state = read_checkpoint(folder)
     second = Solver(case2, "cpu")
-    load_state(second, attrs, state)
+    second.load_state_dict(state)
     return second, state
 
 
@@ -137,14 +137,14 @@ def test_checkpoint_carries_the_kept_multigrid(tmp_path):
     holds them: 12 + 12 steps through a checkpoint written between two coarse builds equal 24 straight, bit for bit
     (without them the restart would build its own at step 13 and differ)."""
     from mps_warp.case import load_case
-    from mps_warp.solver import Solver
+    from mps_warp.physics.solver import Solver
 
     case = load_case(CASE, ["output.vtk=false", "ppe.multigrid_every=7"])
     straight = Solver(case, "cpu")
     its = [straight.step().cg_iterations for _ in range(24)]
     assert int(straight.pressure.multigrid.coarse_builds.numpy()[0]) == 4  # steps 1, 8, 15, 22
     second, state = through_checkpoint(tmp_path, case, 12)
-    assert set(state["multigrid"]) == {"cell_stencil", "cell_wd", "cell_active", "inverse", "since"}
+    assert set(state["pressure"]) == {"cell_stencil", "cell_wd", "cell_active", "inverse", "since"}
     rest = [second.step().cg_iterations for _ in range(12)]
     assert rest == its[12:]
     for key in ("x", "v", "p"):
@@ -155,7 +155,7 @@ def test_checkpoint_carries_the_bodies(tmp_path):
     """A checkpoint holds the bodies' motion (pose, half-step velocity, forces): 30 + 30 steps through a
     checkpoint equal 60 straight, bit for bit, the body's history included."""
     from mps_warp.case import load_case
-    from mps_warp.solver import Solver
+    from mps_warp.physics.solver import Solver
 
     case = load_case(os.path.join(CASES, "roll_decay_coarse.toml"), ["output.vtk=false"])
     straight = Solver(case, "cpu")
@@ -174,7 +174,7 @@ def test_a_failed_step_taken_again_is_the_straight_runs_step(failing):
     operators and their build counter included (ppe.multigrid_every = 4)."""
     from mps_warp.case import load_case
     from mps_warp.errors import SimulationError
-    from mps_warp.solver import Solver
+    from mps_warp.physics.solver import Solver
 
     case = load_case(os.path.join(CASES, "dam_break.toml"), ["output.vtk=false", "ppe.multigrid_every=4"])
     straight = Solver(case, "cpu")
@@ -188,10 +188,10 @@ def test_a_failed_step_taken_again_is_the_straight_runs_step(failing):
     def fail(dt, values):
         raise SimulationError("a failure after the step's device work", step=s.step_count + 1, time=s.time)
 
-    s._check = fail
+    s._finish = fail
     with pytest.raises(SimulationError):
         s.step()
-    del s._check
+    del s._finish
     assert s.restore_last_good()
     np.testing.assert_array_equal(s.pressure.multigrid.since.numpy(), since)
     s.step()

@@ -4,10 +4,10 @@ neighbour, tangential only at the free surface, bounded; and the stage runs only
 import numpy as np
 import warp as wp
 
-from conftest import lattice_block
+from support import lattice_block
 from mps_warp.kernels import shifting as shk
-from mps_warp.lattice import LatticeConstants
-from mps_warp.neighbours import NeighbourList
+from mps_warp.scene.lattice import LatticeConstants
+from mps_warp.physics.neighbours import NeighbourList
 
 L0 = 0.01
 NX = NY = 14

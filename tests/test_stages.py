@@ -6,8 +6,8 @@ from mps_warp.case import parse_case
 from mps_warp.kernels import integration as ik
 from mps_warp.kernels import operators as ok
 from mps_warp.kernels import shifting as shk
-from mps_warp.solver import Solver
-from test_ppe import SMALL
+from mps_warp.physics.solver import Solver
+from support import SMALL
 
 
 def launched_kernels(monkeypatch, case_text, steps=2):

@@ -4,11 +4,12 @@ import numpy as np
 import pytest
 import warp as wp
 
-from conftest import lattice_block
+from support import lattice_block
 from mps_warp.kernels import neighbours as nk
 from mps_warp.kernels import surface as sk
-from mps_warp.lattice import LatticeConstants
-from mps_warp.neighbours import NeighbourList
+from mps_warp.kernels.codes import SURFACE_METHODS
+from mps_warp.scene.lattice import LatticeConstants
+from mps_warp.physics.neighbours import NeighbourList
 
 L0 = 0.01
 
@@ -22,7 +23,7 @@ def flags(device, method, x, low=0.8, high=0.97, alpha=0.9):
     wp.launch(nk.number_density, len(x), inputs=[xa, nl.neighbours, nl.count, lat.re_density, 0, n], device=device)
     kind = wp.zeros(len(x), dtype=wp.int32, device=device)
     surface = wp.zeros(len(x), dtype=wp.int32, device=device)
-    code = {"density": sk.SURFACE_BY_DENSITY, "asymmetry": sk.SURFACE_BY_ASYMMETRY}[method]
+    code = SURFACE_METHODS[method]
     wp.launch(sk.free_surface, len(x), inputs=[xa, kind, n, nl.neighbours, nl.count, lat.re_density, 0, code,
                                                lat.n0, low, high, lat.surface_coefficient, alpha * lat.f0, surface],
               device=device)

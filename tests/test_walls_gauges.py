@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from mps_warp.case import parse_case
-from mps_warp.geometry import PISTON, WALL, build_particles
-from mps_warp.solver import Solver
+from mps_warp.scene.particles import PISTON, WALL, build_particles
+from mps_warp.physics.solver import Solver
 
 TANK = """
 [particles]
@@ -59,7 +59,7 @@ def test_paddle_follows_the_formula_and_gauge_sees_still_water(device):
     for _ in range(20):
         info = s.step()
     t = s.time
-    wave = s.motion.wave
+    wave = s.walls.motion.wave
     x = s.state.x.numpy()[paddle, 0]
     v = s.state.v.numpy()[paddle, 0]
     np.testing.assert_allclose(x - x_rest, wave.position(t), atol=1e-6)
@@ -79,7 +79,7 @@ def test_gauge_over_the_dry_beach_is_refused():
     """cases/wave_tank_short.toml: the beach reaches the still-water level at 2.2 + 0.3 / 0.4 = 2.95 m."""
     import os
     from mps_warp import CaseError
-    from conftest import CASES
+    from support import CASES
     text = open(os.path.join(CASES, "wave_tank_short.toml")).read().replace("x = 1.04", "x = 3.2")
     with pytest.raises(CaseError, match=r"gauge\[1\].x = 3.2 m has no water under it at the start; the water spans"):
         Solver(parse_case(text), "cpu")
@@ -91,7 +91,7 @@ def test_wave_tank_case_runs_its_pipeline(tmp_path):
 
     import h5py
 
-    from conftest import CASES
+    from support import CASES
     from mps_warp.cli import main
 
     out = tmp_path / "wt"
@@ -104,7 +104,7 @@ def test_wave_tank_case_runs_its_pipeline(tmp_path):
         t = f["gauges/time"][:]
         assert len(t) == 30 and set(f["gauges"]) == {"time", "x1.00", "x1.25"}
         assert np.all(np.abs(f["gauges/x1.00"][:]) < 0.5 * 0.02)  # still water at 1 m so early
-        from mps_warp.waves import PistonWave
+        from mps_warp.physics.waves import PistonWave
         wave = PistonWave(0.029, 0.8, 0.9, 9.81, 1.0)  # the case ramps over one period
         np.testing.assert_allclose(f["steps/paddle"][:], wave.position(f["steps/time"][:]), atol=1e-9)
 
@@ -113,7 +113,7 @@ def test_paddle_series_from_a_file_follows_its_rows(tmp_path, device):
     """wavemaker.kind = "series": the paddle follows a (t, X) file, here the regular wave's own formula sampled
     at 200 rows per second, so the spline must reproduce the formula (to 1e-6 of the stroke) and the walls move."""
     regular = parse_case(TANK)
-    wave = Solver(regular, "cpu").motion.wave
+    wave = Solver(regular, "cpu").walls.motion.wave
     t = np.linspace(0.0, 1.2, 241)
     rows = "\n".join(f"{a:.6f}, {b:.9e}" for a, b in zip(t, wave.position(t)))
     (tmp_path / "paddle.csv").write_text("t, X\n" + rows + "\n")
@@ -128,10 +128,10 @@ def test_paddle_series_from_a_file_follows_its_rows(tmp_path, device):
         s.step()
     x = s.state.x.numpy()[paddle, 0]
     np.testing.assert_allclose(x - x_rest, wave.position(s.time), atol=1e-6 * wave.stroke + 1e-7)
-    assert s.motion.velocity(s.time) == pytest.approx(float(wave.velocity(s.time)), rel=1e-3)
+    assert s.walls.motion.velocity(s.time) == pytest.approx(float(wave.velocity(s.time)), rel=1e-3)
     # the multigrid's grid reaches behind the paddle as far as the series goes (a few spacings), not the domain's
     # margin of two tank widths
-    assert s.motion.reach() == pytest.approx(-wave.position(t).min(), rel=1e-3)
+    assert s.walls.motion.reach() == pytest.approx(-wave.position(t).min(), rel=1e-3)
     assert s.pressure.multigrid.lower[0] > -0.2 > s.particles.lower[0]
 
 
@@ -153,9 +153,9 @@ def test_report_skips_gauges_without_a_steady_window(tmp_path):
     """A run too short for any gauge's steady window: `mps-warp report` says so per gauge, still plots, and exits 0."""
     import os
 
-    from conftest import CASES
+    from support import CASES
     from mps_warp.cli import main
-    from mps_warp.report import report
+    from mps_warp.analysis.report import report
 
     out = tmp_path / "wt"
     assert main(["run", os.path.join(CASES, "wave_tank_short.toml"), "--out", str(out), "--no-progress",

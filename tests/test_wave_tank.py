@@ -43,13 +43,14 @@ import warnings
 import numpy as np
 import pytest
 
-from conftest import CASES, DEVICES
-from mps_warp.analysis import column_packing
+from support import CASES, DEVICES
+from mps_warp.analysis.validation import column_packing
 from mps_warp.case import load_case
-from mps_warp.geometry import FLUID, beach_polygon, inside_polygon
-from mps_warp.report import analyse_gauge, steady_window
-from mps_warp.solver import Solver
-from mps_warp.wavemaker import regular_wave
+from mps_warp.scene.particles import FLUID, beach_polygon
+from mps_warp.scene.polygons import inside_polygon
+from mps_warp.analysis.report import analyse_gauge, steady_window
+from mps_warp.physics.solver import Solver
+from mps_warp.physics.wavemaker import regular_wave
 
 PERIOD_TOLERANCE = 0.03
 PACKING_BOUND = 0.045  # the flat bottom's column packing over the lattice's (see above)
@@ -63,6 +64,7 @@ HEIGHT_RANGE = {"difference": (0.85, 1.12), "eq5": (0.60, 1.05)}
 WAVES = {}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scheme", list(SCHEMES))
 def test_short_flume_wave_period_height_and_volume(device, scheme):
     if scheme == "eq5" and len(DEVICES) == 1:

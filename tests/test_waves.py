@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from mps_warp.waves import PistonWave, group_velocity, piston_transfer, wave_number
+from mps_warp.physics.waves import PistonWave, group_velocity, piston_transfer, wave_number
 
 G = 9.81
 
@@ -71,7 +71,7 @@ def test_paddle_kinematics_and_ramp():
 def test_solver_paddle_is_the_wave_bit_for_bit(ramp_periods, phase):
     # the solver's scalar paddle (mps_warp/wavemaker.py, kept off the dispersion solve) must be PistonWave's X and dX/dt
     # exactly, before, inside and after the ramp, at the paper's step times and at the ramp's ends
-    from mps_warp.wavemaker import RegularMotion
+    from mps_warp.physics.wavemaker import RegularMotion
 
     wave = PistonWave(0.029, 0.8, 0.9, G, ramp_periods, phase)
     motion = RegularMotion(wave)
@@ -88,7 +88,7 @@ def test_complete_linear_solution_far_field_volume_and_rest():
     paddle and after the ramp it is the progressive wave; at every time the water it lifts is the volume the paddle
     has pushed in, h X(t) (exact for an incompressible fluid, evanescent modes included); far ahead of the front
     the water is at rest."""
-    from mps_warp.waves import piston_elevation
+    from mps_warp.physics.waves import piston_elevation
 
     wave = PistonWave(0.029, 0.8, 0.9)
     t = np.linspace(12.0, 14.0, 201)

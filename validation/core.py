@@ -20,9 +20,9 @@ import numpy as np  # noqa: E402
 import warp as wp  # noqa: E402
 
 import mps_warp  # noqa: E402,F401
-from mps_warp.analysis import compare_front, dam_break_front, hydrostatic_check, martin_moyce  # noqa: E402
+from mps_warp.analysis.validation import compare_front, dam_break_front, hydrostatic_check, martin_moyce  # noqa: E402
 from mps_warp.case import load_case  # noqa: E402
-from mps_warp.solver import Solver  # noqa: E402
+from mps_warp.physics.solver import Solver  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CASES = os.path.join(ROOT, "cases")

@@ -16,7 +16,7 @@ import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
-from golden_cases import GOLDEN_CASES, golden_run  # noqa: E402
+from support import GOLDEN_CASES, golden_run  # noqa: E402
 
 
 def main() -> None:

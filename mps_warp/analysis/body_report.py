@@ -1,0 +1,189 @@
+"""Floating-body report (part of `mps-warp report RUN_DIR`).
+
+Roll decay (no wavemaker): the damped period and the logarithmic decrement from the turning points of the
+angle (`decay_figures`); a PNG of the angle against time.
+In waves (a regular wavemaker): the roll angle and the buoyancy restoring moment M_B (the pressure torque
+about the centre of gravity) phase-averaged over the whole wave periods of the steady window at the body
+(opening when the ramped wave has reached it, t_ramp + x / c_g + T, closing at the first reflection from the
+beach or the run's end), as one period against t - t0; and five snapshots of the box and the water around it
+at t0, t0 + T/4, ..., t0 + T for the last whole period of the run that has frames.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from ..physics.wavemaker import regular_wave
+from .signals import phase_average, smooth
+
+
+@dataclass
+class DecayFigures:
+    period: float  # damped period [s]
+    decrement: float  # logarithmic decrement
+    extrema: np.ndarray  # (k, 2): time and angle [rad] of the turning points, the release included
+    mean: float  # the level the angle settles to [rad]
+
+    def text(self) -> str:
+        return (f"damped period {self.period:.4f} s, logarithmic decrement {self.decrement:.4f} from "
+                f"{len(self.extrema)} turning points (release at {math.degrees(self.extrema[0, 1]):.2f} deg, "
+                f"settling at {math.degrees(self.mean):+.2f} deg)")
+
+
+def decay_figures(t: np.ndarray, angle: np.ndarray, smoothing: float = 0.02, floor: float = 0.05) -> DecayFigures:
+    """Damped period and logarithmic decrement of a decaying oscillation released from rest.
+
+    Turning points: the release (t[0]) and every sign change of the slope of the angle smoothed over
+    `smoothing` seconds whose swing from the previous turning point is at least 5 % of the first swing (particle
+    noise makes small wiggles), up to the first one closer to the settling level than `floor` times the release
+    angle: once the swing has decayed into the noise, later wiggles are not the body's oscillation (the
+    paper-scale decay on the H100 had 1 deg ones after 4 s, which stretched the period from 0.89 s to 1.37 s).
+    The angle settles to `mean`: from the last three turning points, taken as a geometric sequence about it
+    (exact for a damped sinusoid), or the average over the last quarter. Period: twice the mean time between
+    successive turning points; decrement: twice the mean of ln(|a_k - mean| / |a_k+1 - mean|) over successive
+    turning points (a damped sinusoid gives its exact log decrement)."""
+    signal = smooth(t, angle, smoothing)
+    mean = float(np.mean(angle[t >= t[0] + 0.75 * (t[-1] - t[0])]))
+    slope = np.diff(signal)
+    turns = [0] + list(np.flatnonzero(np.sign(slope[:-1]) * np.sign(slope[1:]) < 0) + 1)
+    kept = [turns[0]]
+    first_swing = None
+    release = abs(angle[0] - mean)
+    for k in turns[1:]:
+        swing = abs(signal[k] - signal[kept[-1]])
+        if first_swing is None:
+            first_swing = swing
+        if swing >= 0.05 * first_swing and np.sign(signal[k] - mean) != np.sign(signal[kept[-1]] - mean):
+            if abs(signal[k] - mean) < floor * release:
+                break  # decayed into the particle noise: later wiggles are not the body's oscillation
+            kept.append(k)
+    ext = np.stack([t[kept], signal[kept]], axis=1)
+    ext[0, 1] = angle[0]
+    if len(ext) >= 3:  # a_k - mean = A (-r)^k: the level from three successive turning points
+        a0, a1, a2 = ext[-3:, 1]
+        if abs(a0 + a2 - 2 * a1) > 1e-12:
+            mean = float((a0 * a2 - a1 * a1) / (a0 + a2 - 2 * a1))
+    if len(ext) < 2:
+        return DecayFigures(float("nan"), float("nan"), ext, mean)
+    period = 2.0 * float(np.mean(np.diff(ext[:, 0])))
+    amplitude = np.abs(ext[:, 1] - mean)
+    decrement = 2.0 * float(np.mean(np.log(amplitude[:-1] / amplitude[1:])))
+    return DecayFigures(period, decrement, ext, mean)
+
+
+def body_report(folder: Path, case, log=print) -> dict:
+    results = {}
+    with h5py.File(Path(folder) / "results.h5") as f:
+        if "bodies" not in f:
+            return results
+        for name in f["bodies"]:
+            g = f["bodies"][name]
+            t = g["time"][:]
+            if len(t) < 10:
+                log(f"  body {name}: too few steps for a report ({len(t)})")
+                continue
+            angle = g["angle"][:]
+            torque = g["torque_pressure"][:]
+            png = Path(folder) / f"body_{name}.png"
+            if case.wavemaker.kind == "regular":
+                wave = regular_wave(case)
+                x = float(g["x"][0])
+                t_open = wave.ramp_periods * wave.period + x / wave.group_velocity + wave.period
+                t_close = t[-1]
+                if case.beach.enabled:
+                    t_close = min(t_close, (2 * case.beach.toe - x) / wave.group_velocity)
+                if t_close - t_open < wave.period:
+                    t_open, t_close = max(t[0], t[-1] - 2 * wave.period), t[-1]
+                    log(f"  body {name}: no steady window before the reflection; averaging the last periods")
+                roll = phase_average(t, angle, wave.period, (t_open, t_close))
+                moment = phase_average(t, torque, wave.period, (t_open, t_close))
+                if roll is None:
+                    log(f"  body {name}: the run is shorter than a wave period after the wave's arrival")
+                    continue
+                amplitude = 0.5 * float(np.nanmax(roll[1]) - np.nanmin(roll[1]))
+                m_amp = 0.5 * float(np.nanmax(moment[1]) - np.nanmin(moment[1]))
+                log(f"  body {name}: over {roll[2]} periods from t0 = {roll[3]:.2f} s: roll amplitude "
+                    f"{math.degrees(amplitude):.2f} deg, M_B amplitude {m_amp:.3f} N m/m")
+                _plot_wave(png, roll, moment)
+                shots = Path(folder) / f"body_{name}_snapshots.png"
+                if _plot_snapshots(shots, g, wave.period):
+                    log(f"  snapshots: {shots}")
+                results[name] = {"roll_amplitude": amplitude, "moment_amplitude": m_amp, "t0": roll[3]}
+            else:
+                d = decay_figures(t, angle)
+                log(f"  body {name}: {d.text()}")
+                _plot_decay(png, t, angle, d)
+                results[name] = d
+            log(f"  plot: {png}")
+    return results
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _plot_decay(png, t, angle, d: DecayFigures):
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 3))
+    ax.plot(t, np.degrees(angle), lw=0.9)
+    ax.plot(d.extrema[:, 0], np.degrees(d.extrema[:, 1]), "o", ms=4)
+    ax.axhline(math.degrees(d.mean), color="0.6", lw=0.7)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("roll [deg]")
+    ax.set_title(f"roll decay: T_d = {d.period:.3f} s, log decrement {d.decrement:.3f}", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+
+
+def _plot_wave(png, roll, moment):
+    plt = _pyplot()
+    fig, axes = plt.subplots(2, 1, figsize=(6, 5), sharex=True)
+    axes[0].plot(roll[0], np.degrees(roll[1]), "-o", ms=3)
+    axes[0].set_ylabel("roll [deg]")
+    axes[1].plot(moment[0], moment[1], "-o", ms=3)
+    axes[1].set_ylabel("M_B [N m/m]")
+    axes[1].set_xlabel(f"t - t0 [s] (phase-averaged over {roll[2]} periods, t0 = {roll[3]:.2f} s)")
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+
+
+def _plot_snapshots(png, group, period: float) -> bool:
+    frames = group["frames"]
+    if len(frames) < 5:
+        return False
+    times = np.array([frames[k].attrs["time"] for k in frames])
+    keys = list(frames)
+    t_last = times[-1] - period
+    if t_last < times[0]:
+        return False
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 5, figsize=(16, 3.2), sharey=True)
+    for q, ax in enumerate(axes):
+        k = int(np.argmin(np.abs(times - (t_last + q * period / 4))))
+        fr = frames[keys[k]]
+        x, kind = fr["x"][:], fr["kind"][:]
+        cog = fr.attrs["cog"]  # the frames hold a window: the body is the walls and dummies nearest the cog
+        size = np.ptp(group.attrs["polygon"], axis=0).max()
+        body = (kind != 0) & (np.abs(x - cog).max(axis=1) < 0.75 * size)
+        ax.scatter(x[kind == 0, 0], x[kind == 0, 1], s=0.3, c=fr["pressure"][:][kind == 0], cmap="viridis")
+        ax.scatter(x[body, 0], x[body, 1], s=0.5, c="k")
+        ax.set_title(f"t0 + {q}T/4 (t = {times[k]:.2f} s, {math.degrees(fr.attrs['angle']):+.1f} deg)", fontsize=8)
+        ax.set_xlim(cog[0] - size, cog[0] + size)
+        ax.set_ylim(cog[1] - 0.6 * size, cog[1] + 0.6 * size)
+        ax.set_aspect("equal")
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+    return True

@@ -1,0 +1,212 @@
+"""Wave-gauge report: elevation against linear theory in the steady window, and the beach's reflection.
+
+    mps-warp report RUN_DIR [--gauge NAME] [--png FILE]
+
+The steady window at a gauge x opens when the fully ramped wave has arrived, t0 = t_ramp + x / c_g + T, and
+closes before the first reflection from the beach comes back, t1 = (2 x_toe - x) / c_g (or at the end of the
+run). In it: wave height (mean zero-up-crossing height), period (mean up-crossing period), phase error of the
+first harmonic's phase lag behind theory, and the RMS difference from theory divided by H/2.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from ..case import validate
+from ..errors import CaseError
+from ..physics.wavemaker import regular_wave
+from ..physics.waves import piston_elevation
+from .body_report import body_report
+from .signals import harmonic, smooth, spectral_period, zero_upcrossings
+
+
+@dataclass
+class GaugeReport:
+    name: str
+    x: float
+    window: tuple[float, float]
+    height: float  # mean zero-up-crossing height [m]
+    period: float  # mean up-crossing period [s]
+    waves: int  # whole waves in the window
+    phase_lag: float  # first harmonic, positive where the simulated wave arrives after theory's [deg]
+    rms_error: float  # RMS(eta - eta_theory) / (H/2)
+    height_theory: float
+    period_theory: float
+    harmonic_height: float = float("nan")  # 2 |A| of the least-squares first harmonic at the paddle's frequency [m]
+    spectral_period: float = float("nan")  # period of the largest least-squares harmonic over 0.5-2 f_paddle [s]
+    # against the complete linear solution of the paddle's motion (waves.piston_elevation: ramp and near field)
+    harmonic_height_linear: float = float("nan")  # its first harmonic in the window, 2 |A| [m]
+    phase_lag_linear: float = float("nan")  # the simulation's first harmonic behind its [deg]
+
+    def text(self) -> str:
+        return (f"{self.name} (x = {self.x:g} m), window {self.window[0]:.2f}-{self.window[1]:.2f} s, {self.waves} "
+                f"waves: H = {1000 * self.height:.2f} mm (theory {1000 * self.height_theory:.2f}, "
+                f"{100 * (self.height / self.height_theory - 1):+.1f} %), T = {self.period:.4f} s (theory "
+                f"{self.period_theory:.4f}, {100 * (self.period / self.period_theory - 1):+.2f} %), phase lag "
+                f"{self.phase_lag:+.1f} deg, RMS error {self.rms_error:.3f} H/2; first harmonic H1 = "
+                f"{1000 * self.harmonic_height:.2f} mm ({100 * (self.harmonic_height / self.height_theory - 1):+.1f} %), "
+                f"spectral T = {self.spectral_period:.4f} s" + (
+                    f"; against the complete linear solution (ramp, near field; H1 {1000 * self.harmonic_height_linear:.2f} mm): "
+                    f"H1 {100 * (self.harmonic_height / self.harmonic_height_linear - 1):+.1f} %, phase lag "
+                    f"{self.phase_lag_linear:+.1f} deg" if np.isfinite(self.phase_lag_linear) else ""))
+
+
+def analyse_gauge(t, eta, x, wave, window, name="gauge", linear=None) -> GaugeReport:
+    """Heights and periods by zero up-crossings of the signal smoothed over T/20 (particle noise would add false
+    crossings); phase, RMS error, the first-harmonic height and the spectral period from the raw signal. `linear`,
+    if given, is the complete linear solution at the gauge at the times t (waves.piston_elevation): the first
+    harmonic is compared with its too."""
+    sel = (t >= window[0]) & (t <= window[1]) & np.isfinite(eta)
+    ts, es = t[sel], eta[sel] - np.nanmean(eta[sel])
+    if len(ts) < 10:
+        raise CaseError(f"{name}: the steady window {window[0]:.2f}-{window[1]:.2f} s holds no data")
+    smooth_es = smooth(ts, es, wave.period / 20)
+    up = zero_upcrossings(ts, smooth_es)
+    heights = [np.ptp(smooth_es[(ts >= a) & (ts < b)]) for a, b in zip(up[:-1], up[1:])]
+    theory = wave.elevation(x, ts)
+    a_sim, a_th = harmonic(ts, es, wave.omega), harmonic(ts, theory, wave.omega)
+    phase = math.degrees(np.angle(a_sim / a_th)) if abs(a_sim) > 0 else float("nan")
+    height_linear = phase_linear = float("nan")
+    if linear is not None:
+        a_linear = harmonic(ts, np.asarray(linear)[sel], wave.omega)
+        height_linear = 2 * abs(a_linear)
+        phase_linear = math.degrees(np.angle(a_sim / a_linear)) if abs(a_sim) * abs(a_linear) > 0 else float("nan")
+    return GaugeReport(
+        name, x, window, float(np.mean(heights)) if heights else float("nan"),
+        float(np.mean(np.diff(up))) if len(up) > 1 else float("nan"), len(heights), phase,
+        float(np.sqrt(np.mean((eta[sel] - theory) ** 2)) / (0.5 * wave.height)), wave.height, wave.period,
+        2 * abs(a_sim), spectral_period(ts, es, wave.omega), height_linear, phase_linear)
+
+
+def fitted_wavenumber(reports: list[GaugeReport], wave, lag: str = "phase_lag") -> float | None:
+    """The simulated wave's wavenumber [1/m] from the first-harmonic phases of three or more gauges: the phase of
+    the simulation is k x + lag(x), so k_sim = k + d lag / dx, fitted by least squares after unwrapping the lags in
+    x order (gauges closer than half a wavelength apart unwrap unambiguously). None with fewer than three gauges or
+    a span under a quarter wavelength. `lag` = "phase_lag_linear" takes the lags behind the complete linear
+    solution instead of the progressive wave (whose phase runs as k x only far from the paddle)."""
+    rows = sorted((r.x, getattr(r, lag)) for r in reports if np.isfinite(getattr(r, lag)))
+    if len(rows) < 3 or rows[-1][0] - rows[0][0] < 0.25 * wave.length:
+        return None
+    x, lags = np.array(rows).T
+    slope = np.polyfit(x, np.unwrap(np.radians(lags)), 1)[0]
+    return float(wave.k + slope)
+
+
+def steady_window(case, wave, x: float, t_end: float) -> tuple[float, float]:
+    t0 = wave.ramp_periods * wave.period + x / wave.group_velocity + wave.period
+    t1 = t_end
+    if case.beach.enabled:
+        t1 = min(t1, (2 * case.beach.toe - x) / wave.group_velocity)
+    return t0, t1
+
+
+def reflection(t, eta1, eta2, x1, x2, wave, window) -> float:
+    """Two-gauge reflection coefficient (Goda & Suzuki 1976) at the wave's frequency."""
+    sel = (t >= window[0]) & (t <= window[1])
+    A1 = harmonic(t[sel], eta1[sel], wave.omega)
+    A2 = harmonic(t[sel], eta2[sel], wave.omega)
+    k = wave.k
+    M = np.array([[np.exp(1j * k * x1), np.exp(-1j * k * x1)], [np.exp(1j * k * x2), np.exp(-1j * k * x2)]])
+    # eta = Re[(aI e^{ikx} + aR e^{-ikx}) e^{-iwt}]: the harmonic A at x is aI e^{ikx} + aR e^{-ikx}
+    a_incident, a_reflected = np.linalg.solve(M, np.array([A1, A2]))
+    return float(abs(a_reflected) / abs(a_incident))
+
+
+def load_run(folder: Path):
+    path = Path(folder) / "results.h5"
+    if not path.exists():
+        raise CaseError(f"{str(folder)!r} holds no results.h5")
+    with h5py.File(path) as f:
+        case = validate(json.loads(f["case/resolved"][()]))
+        if "gauges" not in f:
+            if "bodies" in f:
+                return case, None, {}, f.attrs["status"]
+            raise CaseError(f"{str(path)!r} has no gauges and no bodies: nothing to report")
+        t = f["gauges/time"][:]
+        gauges = {name: (float(f["gauges"][name].attrs["x"]), f["gauges"][name][:].astype(float))
+                  for name in f["gauges"] if name != "time"}
+        status = f.attrs["status"]
+    return case, t, gauges, status
+
+
+def report(folder: str | Path, png: str | Path | None = None, log=print) -> list[GaugeReport]:
+    """Gauges against linear theory (if the run has gauges), then the bodies (analysis/body_report.py)."""
+    folder = Path(folder)
+    case, t, gauges, status = load_run(folder)
+    if t is None:
+        log(f"{folder}: run {status}")
+        body_report(folder, case, log)
+        return []
+    if case.wavemaker.kind != "regular":
+        raise CaseError("mps-warp report compares against linear theory: it needs wavemaker.kind = 'regular'")
+    wave = regular_wave(case)
+    log(f"{folder}: run {status}; wave H = {wave.height:g} m, T = {wave.period:.4g} s, L = {wave.length:.4g} m, "
+        f"depth {wave.depth:g} m, stroke S = {1000 * wave.stroke:.2f} mm, c_g = {wave.group_velocity:.3f} m/s")
+    reports = []
+    order = sorted(gauges.items(), key=lambda item: item[1][0])
+    linear = dict(zip([name for name, _ in order], complete_linear(wave, [x for _, (x, _) in order], t)))
+    for name, (x, eta) in order:
+        window = steady_window(case, wave, x, t[-1])
+        if window[1] - window[0] < wave.period:
+            log(f"  {name} (x = {x:g} m): its steady window {window[0]:.2f}-{window[1]:.2f} s is shorter than a "
+                "period (the run ends, or the beach's reflection arrives, too soon): not analysed")
+            continue
+        r = analyse_gauge(t, eta, x, wave, window, name, linear[name])
+        reports.append(r)
+        log("  " + r.text())
+    k_sim = fitted_wavenumber(reports, wave)
+    if k_sim is not None:
+        log(f"  wavenumber from the phases of {len(reports)} gauges: k = {k_sim:.3f} 1/m (linear theory "
+            f"{wave.k:.3f}, {100 * (k_sim / wave.k - 1):+.1f} %), wavelength {2 * math.pi / k_sim:.3f} m (theory "
+            f"{wave.length:.3f}): a wave {'longer' if k_sim < wave.k else 'shorter'} than theory's travels "
+            f"{'faster' if k_sim < wave.k else 'slower'}")
+        k_linear = fitted_wavenumber(reports, wave, "phase_lag_linear")
+        if k_linear is not None:
+            log(f"  the same against the complete linear solution (ramp and near field): "
+                f"k = {k_linear:.3f} 1/m ({100 * (k_linear / wave.k - 1):+.1f} %)")
+    if len(gauges) >= 2:
+        (n1, (x1, e1)), (n2, (x2, e2)) = sorted(gauges.items(), key=lambda item: item[1][0])[:2]
+        start = (2 * case.beach.toe - x1) / wave.group_velocity + wave.period if case.beach.enabled else 0.0
+        if t[-1] - start > 2 * wave.period:
+            kr = reflection(t, e1, e2, x1, x2, wave, (start, t[-1]))
+            log(f"  reflection coefficient from {n1} and {n2} (t > {start:.2f} s): {kr:.3f}")
+    png = Path(png) if png else folder / "gauges.png"
+    _plot(png, t, gauges, linear, reports)
+    log(f"  plot: {png}")
+    body_report(folder, case, log)
+    return reports
+
+
+def complete_linear(wave, xs, t) -> np.ndarray:
+    """The complete linear solution (waves.piston_elevation) at the gauges xs (the paddle, the tank's left wall,
+    rests at x = 0) at the times t; frequencies up to 12 times the paddle's are kept."""
+    return piston_elevation(wave.position, np.maximum(np.asarray(xs, dtype=float), 0.0), np.maximum(t, 0.0),
+                            wave.depth, wave.g, omega_max=12 * wave.omega)
+
+
+def _plot(png, t, gauges, linear, reports):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    windows = {r.name: r.window for r in reports}  # every gauge is drawn; its steady window shaded where it has one
+    order = sorted(gauges.items(), key=lambda item: item[1][0])
+    fig, axes = plt.subplots(len(order), 1, figsize=(9, 2.6 * len(order)), squeeze=False)
+    for ax, (name, (x, eta)) in zip(axes[:, 0], order):
+        ax.plot(t, 1000 * eta, lw=0.8, label="mps-warp")
+        ax.plot(t, 1000 * linear[name], "k--", lw=0.8, label="linear theory (the paddle's motion, near field included)")
+        if name in windows:
+            ax.axvspan(*windows[name], color="0.9", zorder=0)
+        ax.set_ylabel(f"{name} x = {x:g} m\neta [mm]")
+        ax.legend(loc="upper left", fontsize=8)
+    axes[-1, 0].set_xlabel("t [s]")
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
