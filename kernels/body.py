@@ -3,7 +3,8 @@
 import warp as wp
 
 from .codes import DUMMY, FLUID
-from .weight import weight
+from .neighbours import Neighbourhood
+from .weight import Support, weight
 
 wp.set_module_options({"enable_backward": False})
 
@@ -36,29 +37,15 @@ def place_body(
 
 
 @wp.kernel
-def fluid_force_on_body(
-    index: wp.array(dtype=wp.int32),
-    x: wp.array(dtype=wp.vec3),
-    v: wp.array(dtype=wp.vec3),
-    p: wp.array(dtype=float),
-    kind: wp.array(dtype=wp.int32),
-    neighbours: wp.array2d(dtype=wp.int32),
-    count: wp.array(dtype=wp.int32),
-    re: float,
-    weight_kind: int,
-    pressure_coefficient: float,
-    dummies_have_pressure: int,
-    re_laplacian: float,
-    viscous_coefficient: float,
-    step_values: wp.array(dtype=wp.vec3),
-    slot: int,
-    force: wp.array(dtype=wp.vec3),
-    torque: wp.array(dtype=wp.vec2),
-):
+def fluid_force_on_body(index: wp.array(dtype=wp.int32), nb: Neighbourhood, v: wp.array(dtype=wp.vec3),
+                        p: wp.array(dtype=float), pressure: Support, viscous: Support, dummies_have_pressure: int,
+                        step_values: wp.array(dtype=wp.vec3), slot: int, force: wp.array(dtype=wp.vec3),
+                        torque: wp.array(dtype=wp.vec2)):
     """The force of every fluid neighbour i on body particle j = index[k], pair by pair, as eq. (5) and the
     viscous term (7) give it (the reaction of what they give the fluid particle):
-      pressure: + V0 D/n0 (P_j + P_i) (x_j - x_i) W / |x_j - x_i|^2    (pressure_coefficient = V0 D/n0)
-      viscous:  - rho V0 nu 2D/(n0 lambda) (v_j - v_i) W               (viscous_coefficient, 0 if inviscid)
+      pressure: + V0 D/n0 (P_j + P_i) (x_j - x_i) W / |x_j - x_i|^2    (pressure: re_gradient, coefficient V0 D/n0)
+      viscous:  - rho V0 nu 2D/(n0 lambda) (v_j - v_i) W               (viscous: re_laplacian, its coefficient; 0 if
+                                                                        inviscid)
     With the symmetric gradient (5) the fluid feels exactly the opposite. The other gradient forms do not
     conserve momentum pair by pair (they drop the uniform part of P), so the body force is always taken from
     eq. (5): measured on a half-immersed box, the reaction of the symmetric-relative form carried a fifth of
@@ -71,19 +58,21 @@ def fluid_force_on_body(
     j = index[k]
     fp = wp.vec3(0.0)
     fv = wp.vec3(0.0)
+    x = nb.x
+    kind = nb.kind
     in_gradient = kind[j] != DUMMY or dummies_have_pressure == 1
     xj = x[j]
-    for m in range(count[j]):
-        i = neighbours[m, j]
+    for m in range(nb.count[j]):
+        i = nb.neighbours[m, j]
         if kind[i] != FLUID:
             continue
         r = xj - x[i]
         d = wp.length(r)
-        w = weight(d, re, weight_kind)
+        w = weight(d, pressure.re, pressure.weight_kind)
         if w > 0.0 and in_gradient:
-            fp += pressure_coefficient * (p[j] + p[i]) * w / (d * d) * r
-        if viscous_coefficient > 0.0:
-            fv -= viscous_coefficient * weight(d, re_laplacian, weight_kind) * (v[j] - v[i])
+            fp += pressure.coefficient * (p[j] + p[i]) * w / (d * d) * r
+        if viscous.coefficient > 0.0:
+            fv -= viscous.coefficient * weight(d, viscous.re, viscous.weight_kind) * (v[j] - v[i])
     arm = xj - cog
     force[k] = fp + fv
     total = fp + fv

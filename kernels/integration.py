@@ -3,6 +3,7 @@
 import warp as wp
 
 from .codes import DUMMY, FLUID
+from .neighbours import Neighbourhood
 
 wp.set_module_options({"enable_backward": False})
 
@@ -44,28 +45,22 @@ def correct(
 
 
 @wp.kernel
-def collision_impulse(
-    x: wp.array(dtype=wp.vec3),
-    v: wp.array(dtype=wp.vec3),
-    kind: wp.array(dtype=wp.int32),
-    neighbours: wp.array2d(dtype=wp.int32),
-    count: wp.array(dtype=wp.int32),
-    distance: float,
-    restitution: float,
-    dv: wp.array(dtype=wp.vec3),
-):
+def collision_impulse(nb: Neighbourhood, v: wp.array(dtype=wp.vec3), distance: float, restitution: float,
+                      dv: wp.array(dtype=wp.vec3)):
     """Pairwise collision (Koshizuka et al.): for fluid i and any j closer than `distance` and approaching, the
     normal relative velocity is reversed with the restitution coefficient. Equal masses for fluid-fluid pairs,
     walls and dummies infinitely heavy. Each particle gathers its own change (deterministic)."""
     i = wp.tid()
     dv[i] = wp.vec3(0.0)
+    kind = nb.kind
     if kind[i] != FLUID:
         return
+    x = nb.x
     xi = x[i]
     vi = v[i]
     s = wp.vec3(0.0)
-    for m in range(count[i]):
-        j = neighbours[m, i]
+    for m in range(nb.count[i]):
+        j = nb.neighbours[m, i]
         r = x[j] - xi
         d = wp.length(r)
         if d < distance and d > 0.0:
@@ -106,9 +101,8 @@ def health(
 ):
     """Cheap per-step check: the largest fluid |v|^2; counts[0]: particles non-finite or outside the domain;
     counts[1]: fluid particles on the free surface. Thread t takes particles t, t + T, ... (T = `threads`) and
-    adds its own maximum and counts atomically: T atomics, not one per particle (a float atomic max on one address
-    from every particle cost 247 us of a 5.2 ms step on the H200, 2026-12-16). Max and integer sums do not depend
-    on the order."""
+    adds its own maximum and counts atomically: T atomics, not one per particle (a contended float atomic per particle
+    is slow on a GPU: bench/NOTES.md). Max and integer sums do not depend on the order."""
     t = wp.tid()
     s2_max = float(0.0)
     bad = int(0)

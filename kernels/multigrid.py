@@ -159,10 +159,8 @@ def level_kernels(S: int) -> LevelKernels:
     The stencil loops unroll and every load is unconditional: neighbour indices are clamped into the grid, where
     the Galerkin stencil's coefficients toward cells off the grid are zero, so those terms add exact zeros; an
     empty cell's row is the identity (centre 1, omega / diag = omega), so the sums need no branch on it either.
-    A thread's loads can then all be in flight at once. Before 2026-12-16 the loops ran to a run-time half-width and
-    skipped zero coefficients, and a small level cost 9-12 us on the H100 whatever its size (7 x 2 of them per
-    cycle), latency-bound by one load round trip per stencil entry (bench/NOTES.md). The values are the same:
-    only exact zeros are added.
+    A thread's loads can then all be in flight at once (loops to a run-time half-width that skip zero coefficients
+    were latency-bound by one load round trip per stencil entry: bench/NOTES.md). Only exact zeros are added.
     """
 
     W = (2 * S + 1) ** 2
@@ -294,8 +292,8 @@ def level_kernels(S: int) -> LevelKernels:
         active: wp.array(dtype=wp.int32),
     ):
         """Level 1 (half-width S) = R A P: cell c sums the rows of its particles, in a local array in the solve's
-        precision (a global read-modify-write per neighbour before 2026-12-16: 245 -> 188 us on the H100 paper tank;
-        one thread per particle and a second pass over the cells measured 208 + 65 us on the H200, and was dropped).
+        precision (faster than a global read-modify-write per neighbour, or one thread per particle and a second pass
+        over the cells: bench/NOTES.md).
         A coupling to a cell beyond the stencil (only for positions clamped into the grid) is dropped on both sides,
         which keeps the operator symmetric and diagonally dominant. Empty cells become identity rows (active = 0).
         wd = omega / diagonal."""

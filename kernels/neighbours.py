@@ -1,15 +1,84 @@
-"""Neighbour list from the hash grid, and the number density, eq. (6)."""
+"""Neighbour list from a sorted cell list, its staleness checks, and the number density, eq. (6).
+
+The cell list numbers cells as `wp.HashGrid` does (cell (cx, cy) of a position is floor(x / width) per axis) and
+a query visits them in its order (x fastest, then y), the particles of a cell in ascending index (a stable sort),
+so the list holds every neighbour in the order a hash-grid query gives. Unlike `wp.HashGrid`, whose build copies its
+descriptor from one host-side variable shared by every grid, it is plain device arrays: several lists may be built
+in captured CUDA graphs side by side."""
 
 import warp as wp
 
-from .weight import weight
+from .weight import Support, weight
 
 wp.set_module_options({"enable_backward": False})
 
 
+@wp.struct
+class Neighbourhood:
+    """The neighbour list's view of the particles: positions and kinds, and neighbours[m, i] (the m-th neighbour of
+    particle i, m < count[i]). The operators read every neighbour through it."""
+
+    x: wp.array(dtype=wp.vec3)
+    kind: wp.array(dtype=wp.int32)
+    neighbours: wp.array2d(dtype=wp.int32)
+    count: wp.array(dtype=wp.int32)
+
+
+@wp.struct
+class CellList:
+    """Cells of side 1 / inv [m]: world cell (cx, cy) = (floor(x inv), floor(y inv)) is stored at
+    (cy - y0) nx + (cx - x0), clamped into the nx x ny grid. After a build, order[k] is the particle in slot k when
+    sorted by cell, and a cell's particles are slots start[c] .. end[c] - 1."""
+
+    inv: float
+    x0: int
+    y0: int
+    nx: int
+    ny: int
+    order: wp.array(dtype=wp.int32)
+    start: wp.array(dtype=wp.int32)
+    end: wp.array(dtype=wp.int32)
+
+
+@wp.func
+def world_cell(v: float) -> int:
+    return int(wp.floor(v))
+
+
+@wp.func
+def stored_cell(cells: CellList, cx: int, cy: int) -> int:
+    return wp.clamp(cy - cells.y0, 0, cells.ny - 1) * cells.nx + wp.clamp(cx - cells.x0, 0, cells.nx - 1)
+
+
+@wp.kernel
+def cell_keys(x: wp.array(dtype=wp.vec3), cells: CellList, keys: wp.array(dtype=wp.int32),
+              values: wp.array(dtype=wp.int32)):
+    """The sort's keys (each particle's stored cell) and values (its index)."""
+    i = wp.tid()
+    xi = x[i]
+    keys[i] = stored_cell(cells, world_cell(xi[0] * cells.inv), world_cell(xi[1] * cells.inv))
+    values[i] = i
+
+
+@wp.kernel
+def cell_ranges(keys: wp.array(dtype=wp.int32), n: int, start: wp.array(dtype=wp.int32),
+                end: wp.array(dtype=wp.int32)):
+    """start[c], end[c] of every cell from the sorted keys (cells without particles keep 0, 0)."""
+    k = wp.tid()
+    c = keys[k]
+    if k == 0:
+        start[c] = k
+    elif keys[k - 1] != c:
+        start[c] = k
+    if k == n - 1:
+        end[c] = k + 1
+    elif keys[k + 1] != c:
+        end[c] = k + 1
+
+
 @wp.kernel
 def build_neighbour_list(
-    grid: wp.uint64,
+    cells: CellList,
     x: wp.array(dtype=wp.vec3),
     radius: float,
     neighbours: wp.array2d(dtype=wp.int32),
@@ -18,19 +87,31 @@ def build_neighbour_list(
 ):
     """Lists every j != i with |x_j - x_i| < radius; stores and counts up to neighbours.shape[0] (so a reader
     never leaves the storage). `most` is the largest true count of the particles over the capacity (build again
-    with room for it), 0 when all fit: only those particles touch it, so the normal build has no atomic (one
-    contended atomic per particle before 2026-12-16)."""
+    with room for it), 0 when all fit: only those particles touch it, so the normal build has no contended atomic.
+    Thread k takes particle order[k] (cell-ordered threads read nearby memory)."""
     tid = wp.tid()
-    i = wp.hash_grid_point_id(grid, tid)
+    i = cells.order[tid]
     xi = x[i]
     capacity = neighbours.shape[0]
     n = int(0)
-    for j in wp.hash_grid_query(grid, xi, radius):
-        if j != i:
-            if wp.length(x[j] - xi) < radius:
-                if n < capacity:
-                    neighbours[n, i] = j
-                n += 1
+    x_start = world_cell((xi[0] - radius) * cells.inv)
+    x_end = world_cell((xi[0] + radius) * cells.inv)
+    y_start = world_cell((xi[1] - radius) * cells.inv)
+    y_end = world_cell((xi[1] + radius) * cells.inv)
+    y_start = wp.max(y_start, cells.y0)
+    y_end = wp.min(y_end, cells.y0 + cells.ny - 1)
+    x_start = wp.max(x_start, cells.x0)
+    x_end = wp.min(x_end, cells.x0 + cells.nx - 1)
+    for cy in range(y_start, y_end + 1):
+        for cx in range(x_start, x_end + 1):  # cells off the grid hold no particle inside the domain
+            c = stored_cell(cells, cx, cy)
+            for k in range(cells.start[c], cells.end[c]):
+                j = cells.order[k]
+                if j != i:
+                    if wp.length(x[j] - xi) < radius:
+                        if n < capacity:
+                            neighbours[n, i] = j
+                        n += 1
     count[i] = wp.min(n, capacity)
     if n > capacity:
         wp.atomic_max(most, 0, n)
@@ -88,19 +169,13 @@ def count_build(builds: wp.array(dtype=wp.int32), stale: wp.array(dtype=wp.int32
 
 
 @wp.kernel
-def number_density(
-    x: wp.array(dtype=wp.vec3),
-    neighbours: wp.array2d(dtype=wp.int32),
-    count: wp.array(dtype=wp.int32),
-    re: float,
-    weight_kind: int,
-    n_out: wp.array(dtype=float),
-):
-    """Eq. (6): n_i = sum_{j != i} W(|r_ij|), over particles of every kind."""
+def number_density(nb: Neighbourhood, support: Support, n_out: wp.array(dtype=float)):
+    """Eq. (6): n_i = sum_{j != i} W(|r_ij|), over particles of every kind (support.coefficient unused)."""
     i = wp.tid()
+    x = nb.x
     xi = x[i]
     n = float(0.0)
-    for m in range(count[i]):
-        j = neighbours[m, i]
-        n += weight(wp.length(x[j] - xi), re, weight_kind)
+    for m in range(nb.count[i]):
+        j = nb.neighbours[m, i]
+        n += weight(wp.length(x[j] - xi), support.re, support.weight_kind)
     n_out[i] = n

@@ -12,7 +12,8 @@ from typing import Any
 import warp as wp
 
 from .codes import DUMMY, SOURCE_MIXED, carries_pressure
-from .weight import weight
+from .neighbours import Neighbourhood
+from .weight import Support, weight
 
 wp.set_module_options({"enable_backward": False})
 
@@ -24,13 +25,9 @@ def is_unknown(kind: int, surface: int) -> bool:
 
 @wp.kernel
 def assemble(
-    x: wp.array(dtype=wp.vec3),
-    kind: wp.array(dtype=wp.int32),
+    nb: Neighbourhood,
     surface: wp.array(dtype=wp.int32),
-    neighbours: wp.array2d(dtype=wp.int32),
-    count: wp.array(dtype=wp.int32),
-    re: float,
-    weight_kind: int,
+    support: Support,
     n0: float,
     air: int,
     row: wp.array2d(dtype=wp.int32),
@@ -42,16 +39,19 @@ def assemble(
     (off the surface) and their W_ij listed compactly in row/coef. Identity rows off the unknowns.
     air = 1: the part of the support that no particle fills, n0 - sum_j W_ij over every kind, is air beyond
     the free surface and enters as neighbours at P = 0 (it adds to the diagonal only); walls are complete
-    with their dummy layers, so only a free surface leaves such a gap."""
+    with their dummy layers, so only a free surface leaves such a gap. support: the Laplacian's radius and weight
+    (its coefficient unused); n0: the number density at that radius."""
     i = wp.tid()
+    x = nb.x
+    kind = nb.kind
     n = int(0)
     s = diag.dtype(0.0)
     if is_unknown(kind[i], surface[i]):
         xi = x[i]
         total = float(0.0)
-        for m in range(count[i]):
-            j = neighbours[m, i]
-            w = weight(wp.length(x[j] - xi), re, weight_kind)
+        for m in range(nb.count[i]):
+            j = nb.neighbours[m, i]
+            w = weight(wp.length(x[j] - xi), support.re, support.weight_kind)
             total += w
             if carries_pressure(kind[j]):
                 if w > 0.0:

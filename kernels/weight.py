@@ -11,6 +11,16 @@ wp.set_module_options({"enable_backward": False})
 ORIGINAL_MIN_DISTANCE = wp.constant(1.0e-3)
 
 
+@wp.struct
+class Support:
+    """An operator's support: its radius re [m], the weight function (codes.WEIGHTS) and the operator's coefficient
+    (D/n0, 2D/(n0 lambda), ... as the kernel's docstring says; 1 where the kernel takes none)."""
+
+    re: float
+    weight_kind: int
+    coefficient: float
+
+
 @wp.func
 def weight(r: float, re: float, kind: int) -> float:
     """W(r): eq. (4) `re/(0.85 r + 0.15 re) - 1` (kind 0) or eq. (3) `re/r - 1` (kind 1); zero for r >= re."""

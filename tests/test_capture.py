@@ -1,6 +1,5 @@
 """Launch policy of the step: the CUDA graph of the whole step gives the plain launches' results bit for bit, and a
-step whose neighbour list outgrew its capacity is taken again, with a larger list, to the same results. (The CUDA
-test's name says `cuda`, so the GPU machine's `pytest -k cuda` runs it.)"""
+step whose neighbour list outgrew its capacity is taken again, with a larger list, to the same results."""
 
 import os
 
@@ -45,8 +44,8 @@ def test_outgrown_neighbour_list_retakes_the_step(device):
 
 
 def test_cuda_captured_step_matches_plain_launches(cuda_device):
-    """The two solvers take turns, 4 steps each: the plain one's hash grid build in between makes the captured one
-    capture again (Warp shares one grid descriptor, mps_warp/neighbours.py), and it still matches bit for bit."""
+    """The two solvers take turns, 4 steps each: the plain one's cell-list builds in between leave the captured one's
+    graph valid (each list is its own device arrays, kernels/neighbours.py), and it matches bit for bit."""
     case = load_case(ROLLING, COARSE)
     captured = Solver(case, cuda_device)
     plain = Solver(case, cuda_device)

@@ -126,6 +126,6 @@ def test_health_check_counts_and_maximum_against_numpy(device):
     threads = min(n, HEALTH_THREADS)
     arrays = [wp.array(a, dtype=t, device=device) for a, t in ((x, wp.vec3), (v, wp.vec3), (kind, wp.int32),
                                                                 (surface, wp.int32))]
-    wp.launch(ik.health, dim=threads, device=device, inputs=[*arrays, lower, upper, threads, speed2, counts])
+    wp.launch(ik.health, dim=threads, device=device, inputs=[*arrays, lower, upper, threads], outputs=[speed2, counts])
     assert counts.numpy().tolist() == [int((counted & ~ok_).sum()), int((fluid & (surface == 1)).sum())]
     assert speed2.numpy()[0] == pytest.approx(np.max(np.sum(v[fluid].astype(np.float64) ** 2, axis=1)), rel=1e-6)

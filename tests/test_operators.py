@@ -9,7 +9,9 @@ from mps_warp.kernels import neighbours as nk
 from mps_warp.kernels import operators as ok
 from mps_warp.kernels.codes import CORRECTIONS, GRADIENTS
 from mps_warp.scene.lattice import LatticeConstants
+from mps_warp.kernels.operators import GradientScheme
 from mps_warp.physics.neighbours import NeighbourList
+from mps_warp.physics.schemes import support
 
 L0 = 0.01
 NX = NY = 16
@@ -28,6 +30,16 @@ def setup(device, re_n=2.1, re_l=4.0, re_g=3.0):
     interior = (x[:, 0] > margin) & (x[:, 0] < NX * L0 - margin) & (x[:, 1] > margin) & (x[:, 1] < NY * L0 - margin)
     assert interior.sum() > 4
     return x, xa, lat, nl, kind, interior
+
+
+def gradient_support(lat):
+    return support(lat.re_gradient, 0, lat.pressure_gradient_coefficient)
+
+
+def scheme(form: int, corrected: int, dummies_have_pressure: int = 1, cap: float = 100.0) -> GradientScheme:
+    s = GradientScheme()
+    s.form, s.corrected, s.dummies_have_pressure, s.cap = form, corrected, dummies_have_pressure, cap
+    return s
 
 
 def test_neighbour_list_matches_brute_force(device):
@@ -54,8 +66,8 @@ def test_number_density_is_n0_inside(device, weight_kind):
     if weight_kind == 1:
         lat = LatticeConstants.compute(2, L0, 2.1 * L0, 4.0 * L0, 4.5 * L0, "original")
     n = wp.zeros(len(x), dtype=float, device=device)
-    wp.launch(nk.number_density, len(x), inputs=[xa, nl.neighbours, nl.count, lat.re_density, weight_kind, n],
-              device=device)
+    wp.launch(nk.number_density, len(x), inputs=[nl.view(xa, kind), support(lat.re_density, weight_kind)],
+              outputs=[n], device=device)
     n = n.numpy()
     np.testing.assert_allclose(n[interior], lat.n0, rtol=2e-6)
     corner = np.argmin(x[:, 0] + x[:, 1])
@@ -70,9 +82,8 @@ def test_gradient_of_linear_field_is_exact(device, form):
     grad = wp.zeros(len(x), dtype=wp.vec3, device=device)
     flags = wp.zeros(len(x), dtype=wp.int32, device=device)
     code = GRADIENTS[form]
-    wp.launch(ok.pressure_gradient, len(x), inputs=[xa, p, kind, nl.neighbours, nl.count, lat.re_gradient, 0,
-                                                    lat.pressure_gradient_coefficient, code, 1, 0, flags, 100.0, grad],
-              device=device)
+    wp.launch(ok.pressure_gradient, len(x), inputs=[nl.view(xa, kind), p, flags, gradient_support(lat),
+                                                    scheme(code, CORRECTIONS["none"])], outputs=[grad], device=device)
     g = grad.numpy()[interior]
     np.testing.assert_allclose(g[:, 0], a, rtol=2e-4)
     np.testing.assert_allclose(g[:, 1], b, rtol=2e-4)
@@ -92,9 +103,9 @@ def test_gradient_at_the_free_surface(device, correction):
     flags = wp.array(top.astype(np.int32), dtype=wp.int32, device=device)
     grad = wp.zeros(len(x), dtype=wp.vec3, device=device)
     code = CORRECTIONS[correction]
-    wp.launch(ok.pressure_gradient, len(x), inputs=[xa, p, kind, nl.neighbours, nl.count, lat.re_gradient, 0,
-                                                    lat.pressure_gradient_coefficient, GRADIENTS["symmetric"], 1,
-                                                    code, flags, 100.0, grad], device=device)
+    wp.launch(ok.pressure_gradient, len(x), inputs=[nl.view(xa, kind), p, flags, gradient_support(lat),
+                                                    scheme(GRADIENTS["symmetric"], code)], outputs=[grad],
+              device=device)
     g = grad.numpy()
     surface_y = g[top & middle, 1] / -b
     if correction == "none":
@@ -110,8 +121,9 @@ def test_laplacian_of_quadratic_is_exact(device):
     xc = x - x.mean(0)  # keep float32 rounding small
     phi = wp.array((xc[:, 0] ** 2 + 3 * xc[:, 1] ** 2 + xc[:, 0]).astype(np.float32), dtype=float, device=device)
     lap = wp.zeros(len(x), dtype=float, device=device)
-    wp.launch(ok.scalar_laplacian, len(x), inputs=[xa, phi, nl.neighbours, nl.count, lat.re_laplacian, 0,
-                                                   lat.laplacian_coefficient, lap], device=device)
+    wp.launch(ok.scalar_laplacian, len(x), inputs=[nl.view(xa, kind), phi,
+                                                   support(lat.re_laplacian, 0, lat.laplacian_coefficient)],
+              outputs=[lap], device=device)
     np.testing.assert_allclose(lap.numpy()[interior], 2.0 + 6.0, rtol=2e-3)
 
 
@@ -122,8 +134,8 @@ def test_divergence_of_linear_velocity_is_exact(device):
     v[:, 1] = -0.5 * x[:, 1] + 4.0 * x[:, 0]
     va = wp.array(v.astype(np.float32), dtype=wp.vec3, device=device)
     div = wp.zeros(len(x), dtype=float, device=device)
-    wp.launch(ok.velocity_divergence, len(x), inputs=[xa, va, nl.neighbours, nl.count, lat.re_gradient, 0,
-                                                      lat.pressure_gradient_coefficient, div], device=device)
+    wp.launch(ok.velocity_divergence, len(x), inputs=[nl.view(xa, kind), va, gradient_support(lat)], outputs=[div],
+              device=device)
     np.testing.assert_allclose(div.numpy()[interior], 1.5, rtol=2e-4)
 
 
@@ -136,8 +148,9 @@ def test_viscous_term_of_quadratic_velocity(device):
     va = wp.array(v.astype(np.float32), dtype=wp.vec3, device=device)
     acc = wp.zeros(len(x), dtype=wp.vec3, device=device)
     nu = 1.0e-3
-    wp.launch(ok.viscous_acceleration, len(x), inputs=[xa, va, kind, nl.neighbours, nl.count, lat.re_laplacian, 0,
-                                                       nu * lat.laplacian_coefficient, acc], device=device)
+    wp.launch(ok.viscous_acceleration, len(x), inputs=[nl.view(xa, kind), va,
+                                                       support(lat.re_laplacian, 0, nu * lat.laplacian_coefficient)],
+              outputs=[acc], device=device)
     a = acc.numpy()[interior]
     np.testing.assert_allclose(a[:, 0], 2 * nu, rtol=2e-3)
     np.testing.assert_allclose(a[:, 1], 0.0, atol=2e-3 * 2 * nu)

@@ -7,7 +7,9 @@ import warp as wp
 from support import lattice_block
 from mps_warp.kernels import shifting as shk
 from mps_warp.scene.lattice import LatticeConstants
+from mps_warp.kernels.shifting import Shifting
 from mps_warp.physics.neighbours import NeighbourList
+from mps_warp.physics.schemes import support
 
 L0 = 0.01
 NX = NY = 14
@@ -27,10 +29,12 @@ def shift_of(device, x, v, surface=None, strength=2.0 * L0, near_surface=0.0, ma
                      device=device)
     n = wp.full(len(x), lat.n0, dtype=float, device=device)
     out = wp.zeros(len(x), dtype=wp.vec3, device=device)
-    wp.launch(shk.shifting_displacement, len(x), inputs=[xa, va, kind, flags, n, nl.neighbours, nl.count,
-                                                          lat.re_density, 0, lat.surface_coefficient, strength, DT,
-                                                          near_surface * lat.n0, max_shift, minimum_speed, out],
-              device=device)
+    params = Shifting()
+    params.strength, params.near_surface = strength, near_surface * lat.n0
+    params.max_shift, params.minimum_speed = max_shift, minimum_speed
+    wp.launch(shk.shifting_displacement, len(x), inputs=[nl.view(xa, kind), va, flags, n,
+                                                          support(lat.re_density, 0, lat.surface_coefficient), params,
+                                                          DT], outputs=[out], device=device)
     return out.numpy().astype(float)
 
 

@@ -9,7 +9,9 @@ from mps_warp.kernels import neighbours as nk
 from mps_warp.kernels import surface as sk
 from mps_warp.kernels.codes import SURFACE_METHODS
 from mps_warp.scene.lattice import LatticeConstants
+from mps_warp.kernels.surface import SurfaceRule
 from mps_warp.physics.neighbours import NeighbourList
+from mps_warp.physics.schemes import support
 
 L0 = 0.01
 
@@ -20,13 +22,14 @@ def flags(device, method, x, low=0.8, high=0.97, alpha=0.9):
     xa = wp.array(x.astype(np.float32), dtype=wp.vec3, device=device)
     nl.build(xa)
     n = wp.zeros(len(x), dtype=float, device=device)
-    wp.launch(nk.number_density, len(x), inputs=[xa, nl.neighbours, nl.count, lat.re_density, 0, n], device=device)
     kind = wp.zeros(len(x), dtype=wp.int32, device=device)
+    nb = nl.view(xa, kind)
+    wp.launch(nk.number_density, len(x), inputs=[nb, support(lat.re_density, 0)], outputs=[n], device=device)
     surface = wp.zeros(len(x), dtype=wp.int32, device=device)
-    code = SURFACE_METHODS[method]
-    wp.launch(sk.free_surface, len(x), inputs=[xa, kind, n, nl.neighbours, nl.count, lat.re_density, 0, code,
-                                               lat.n0, low, high, lat.surface_coefficient, alpha * lat.f0, surface],
-              device=device)
+    rule = SurfaceRule()
+    rule.method, rule.n0, rule.low, rule.high, rule.alpha = SURFACE_METHODS[method], lat.n0, low, high, alpha * lat.f0
+    wp.launch(sk.free_surface, len(x), inputs=[nb, n, support(lat.re_density, 0, lat.surface_coefficient), rule],
+              outputs=[surface], device=device)
     return surface.numpy()
 
 

@@ -497,6 +497,9 @@ def convergence_study(runner, periods, table_mesh):
         entry["coarse_vs_fine_pct"] = [_pct(vals["coarse"][0].real, vals["fine"][0].real),
                                        _pct(vals["coarse"][1].real, vals["fine"][1].real),
                                        _pct(abs(vals["coarse"][2]), abs(vals["fine"][2]))]
+        for mesh in ("coarse", "medium", "fine"):
+            entry[mesh + "_haskind_residual_pct"] = float(_pct(haskind_damping_2d(vals[mesh][2], 2 * np.pi / T),
+                                                               vals[mesh][1].real))
         e = roll_coefficients_emm(2 * np.pi / T)
         entry["emm"] = [e[0], e[1], abs(e[2]), float(np.degrees(np.angle(e[2])))]
         for mesh in ("coarse", "medium", "fine"):
@@ -506,7 +509,9 @@ def convergence_study(runner, periods, table_mesh):
         print(f"  convergence T = {T} s: L(3,6) vs L(6,12) [A44, B44, |F4|] "
               f"{', '.join(f'{v:+.2f}' for v in entry['diff36_vs_diff612_pct'])} %; medium vs fine "
               f"{', '.join(f'{v:+.2f}' for v in entry['medium_vs_fine_pct'])} %; fine vs EMM "
-              f"{', '.join(f'{v:+.2f}' for v in entry['fine_vs_emm_pct'])} %", flush=True)
+              f"{', '.join(f'{v:+.2f}' for v in entry['fine_vs_emm_pct'])} %; Haskind residual coarse/medium/fine "
+              f"{entry['coarse_haskind_residual_pct']:+.2f}/{entry['medium_haskind_residual_pct']:+.2f}/"
+              f"{entry['fine_haskind_residual_pct']:+.2f} %", flush=True)
     return rows, summary
 
 
@@ -515,23 +520,19 @@ def make_plot(path, T, rao_s, rao_s_d, Tn, dense, coeffs, emm_pts, extra_B):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     Tf, rf, rfd = dense
-    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(12, 5.2))
     ax.plot(Tf, rf, "C0-", label="potential flow only")
-    ax.plot(Tf, rfd, "C3-", label=f"+ linear damping {extra_B:.3f} N m s/m (decrement {LOG_DECREMENT_MPS})")
+    ax.plot(Tf, rfd, "C3-", label=f"+ linear damping {extra_B:.3f} N m s/m (log. decrement {LOG_DECREMENT_MPS})")
     ax.plot(T, rao_s, "C0.", ms=4)
     ax.plot(T, rao_s_d, "C3.", ms=4)
-    ax.axvline(Tn, color="k", lw=1, ls="-")
-    ax.text(Tn, ax.get_ylim()[1] * 0.95, f" T_n = {Tn:.3f} s (BEM)", va="top", fontsize=8)
-    ax.axvline(PERIOD_DECAY_EXP, color="0.5", lw=1, ls="--")
-    ax.axvline(PERIOD_DECAY_MPS, color="0.5", lw=1, ls=":")
-    ax.text(PERIOD_DECAY_MPS, ax.get_ylim()[1] * 0.80, f" MPS decay {PERIOD_DECAY_MPS} s", fontsize=7, color="0.3")
-    ax.text(PERIOD_DECAY_EXP, ax.get_ylim()[1] * 0.72, f"exp. {PERIOD_DECAY_EXP} s ", fontsize=7, color="0.3",
-            ha="right")
+    ax.axvline(Tn, color="k", lw=1, ls="-", label=f"natural period {Tn:.3f} s (BEM, undamped)")
+    ax.axvline(PERIOD_DECAY_EXP, color="0.5", lw=1, ls="--", label=f"roll-decay period, experiment {PERIOD_DECAY_EXP} s")
+    ax.axvline(PERIOD_DECAY_MPS, color="0.5", lw=1, ls=":", label=f"roll-decay period, MPS {PERIOD_DECAY_MPS} s")
     ax.set_xlabel("wave period T [s]")
     ax.set_ylabel("roll amplitude / (k A)  [-]")
     ax.set_title("Jung box, 2D, h = 0.9 m: linear roll RAO (Capytaine)", fontsize=10)
     ax.set_xlim(0.5, 1.5)
-    ax.legend(fontsize=8, loc="upper right")
+    ax.legend(fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2)
     ax.grid(alpha=0.3)
     A44, B44, F4a = coeffs
     ax2.plot(T, A44, "C0.-", ms=4, label="A44 [kg m^2/m]")
@@ -547,7 +548,7 @@ def make_plot(path, T, rao_s, rao_s_d, Tn, dense, coeffs, emm_pts, extra_B):
     ax3.plot(Te, Fe, "ko", mfc="none", ms=5)
     h1, l1 = ax2.get_legend_handles_labels()
     h2, l2 = ax3.get_legend_handles_labels()
-    ax2.legend(h1 + h2, l1 + l2, fontsize=8, loc="center right")
+    ax2.legend(h1 + h2, l1 + l2, fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2)
     ax2.set_title("hydrodynamic coefficients per metre", fontsize=10)
     ax2.grid(alpha=0.3)
     fig.tight_layout()
@@ -696,6 +697,13 @@ def main(argv=None):
                 "haskind_residual_pct": float(hask_res[i]), "emm": [float(A_e[i]), float(B_e[i]), float(abs(F_e[i])),
                                                                     float(np.degrees(np.angle(F_e[i])))]}
 
+    # the MPS rolling-box case (cases/rolling_box.toml): T = 0.8 s, H = 0.029 m
+    i8 = int(np.argmin(np.abs(periods - 0.8)))
+    case_amp = 0.029 / 2
+    rolling_case = {"period_s": float(periods[i8]), "wave_height_m": 0.029,
+                    "roll_amplitude_deg_potential": float(np.degrees(rao[i8]) * case_amp),
+                    "roll_amplitude_deg_with_extra_damping": float(np.degrees(rao_s_d[i8] * k[i8]) * case_amp)}
+
     t_total = time.perf_counter() - t_start
     summary = {
         "capytaine_version": cpt.__version__,
@@ -707,7 +715,7 @@ def main(argv=None):
         "natural_period_s": Tn, "omega_n": wn, "A44_at_Tn": A44n, "B44_at_Tn": B44n, "F4_abs_at_Tn": F4n,
         "zeta_potential": zeta_pot, "zeta_log_decrement_0.32": zeta_mps, "B_total_for_decrement": B_total,
         "B_extra": B_extra, "damped_period_potential_s": Td_pot, "damped_period_with_decrement_s": Td_mps,
-        "peaks": peaks, "at_0.8s": at(0.8), "at_table_point_nearest_Tn": at(Tn),
+        "peaks": peaks, "rolling_box_case": rolling_case, "at_0.8s": at(0.8), "at_table_point_nearest_Tn": at(Tn),
         "haskind_residual_pct": {"max_abs": float(np.max(np.abs(hask_res))), "mean": float(np.mean(hask_res)),
                                  "range": [float(hask_res.min()), float(hask_res.max())]},
         "emm_self_haskind_residual_pct_max_abs": float(np.max(np.abs(emm_hask))),

@@ -41,8 +41,8 @@ def decay_figures(t: np.ndarray, angle: np.ndarray, smoothing: float = 0.02, flo
     Turning points: the release (t[0]) and every sign change of the slope of the angle smoothed over
     `smoothing` seconds whose swing from the previous turning point is at least 5 % of the first swing (particle
     noise makes small wiggles), up to the first one closer to the settling level than `floor` times the release
-    angle: once the swing has decayed into the noise, later wiggles are not the body's oscillation (the
-    paper-scale decay on the H100 had 1 deg ones after 4 s, which stretched the period from 0.89 s to 1.37 s).
+    angle: once the swing has decayed into the noise, later wiggles are not the body's oscillation (at the paper's
+    scale 1 deg ones after 4 s would stretch the period by half: docs/bodies.md).
     The angle settles to `mean`: from the last three turning points, taken as a geometric sequence about it
     (exact for a damped sinusoid), or the average over the last quarter. Period: twice the mean time between
     successive turning points; decrement: twice the mean of ln(|a_k - mean| / |a_k+1 - mean|) over successive

@@ -65,8 +65,7 @@ SECTIONS: dict[str, tuple[str, list[Key]]] = {
            "of it.", "m", low=0.0, low_open=True),
         _k("reorder_every", "int", 0, "Sort the particles in memory by grid cell every this many steps, so that "
            "neighbours sit close in memory (kernels/reorder.py; the VTK frames' `id` array is each particle's "
-           "original index). 0: never (the default until a GPU measures a gain; the CPU measured none, "
-           "bench/NOTES.md).", "steps", low=0),
+           "original index). 0: never (no gain measured so far: bench/NOTES.md).", "steps", low=0),
     ]),
     "mps": ("MPS model: weight function and radii of interaction.", [
         _k("weight", "str", "non_singular", "Weight function: eq. (4) 'non_singular' (the paper's) or eq. (3) "
@@ -142,8 +141,7 @@ SECTIONS: dict[str, tuple[str, list[Key]]] = {
            "and the coarsest inverse) at every so many steps, keeping them in between (the particle level, its "
            "cells and smoother follow the current operator at every step); 1: every step. A kept coarse cycle "
            "leaves the preconditioner symmetric positive definite, so the solve converges to the same tolerance; "
-           "measured: +0.8 % CG iterations at 10 on the paper rolling box, +5.1 % on the dam break "
-           "(mps_warp/multigrid.py).", "steps", low=1, high=1000),
+           "it costs a few percent more CG iterations (bench/NOTES.md).", "steps", low=1, high=1000),
         _k("precision", "str", "float64", "Floating-point type of the solve (the particle state is float32).",
            choices=("float64", "float32")),
         _k("air_ghosts", "bool", True, "Count the empty part of a particle's Laplacian support (beyond the free "
@@ -164,7 +162,8 @@ SECTIONS: dict[str, tuple[str, list[Key]]] = {
         _k("alpha", "float", 0.9, "Asymmetry method: threshold factor on |F|0, the |F| of a flat surface.", "",
            low=0.0, low_open=True),
     ]),
-    "collision": ("Pairwise collision (anti-clustering) after the corrector.", [
+    "collision": ("Pairwise collision (anti-clustering) after the predictor, at the predicted positions, before the "
+                  "number density and the PPE see them.", [
         _k("enabled", "bool", True, "Apply the collision step.", ""),
         _k("distance", "float", 0.5, "Pairs closer than this and approaching collide.", "l0", low=0.0, high=1.0,
            low_open=True),

@@ -33,9 +33,8 @@ STEP_FIELDS = {
 
 OUR_FILES = ("results.h5", "frames.pvd", "frames")
 # VTK frames: LZ4-compressed binary XML, written on a worker thread while the run goes on (VTK releases Python's
-# lock while it writes). Measured on the 2-core CPU, the paper's rolling box (240,324 particles, 2026-12-16): zlib
-# 0.28 s per frame (2.2 MB), LZ4 0.085 s (5.9 MB); the main thread keeps the device copy and the results.h5 part,
-# 27 ms per frame: 100 frames (one every 0.1 s of the 10 s case) cost it 2.7 s, about 1 % of a GPU run.
+# lock while it writes); LZ4 writes a paper-scale frame several times faster than zlib for under three times the
+# bytes (bench/NOTES.md). The main thread keeps only the device copy and the results.h5 part.
 VTK_COMPRESSION = "lz4"
 BODY_FIELDS = {  # bodies/<name>/<field>, one value per step; StepInfo.bodies rows in this order
     "x": ("m", "centre of gravity, x"),

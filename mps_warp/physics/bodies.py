@@ -25,6 +25,7 @@ from ..errors import SimulationError
 from ..kernels import body as bk
 from ..runtime.state import Field, StateOwner
 from ..scene.polygons import rotate
+from .schemes import support
 
 DOFS = ("surge", "heave", "roll")
 
@@ -94,7 +95,7 @@ class RigidBody:
     def place(self, x: wp.array, v: wp.array, step_values: wp.array, slot: int) -> None:
         """The particles at the pose in step_values[slot] and moving at step_values[slot + 1] (`step_values`)."""
         wp.launch(bk.place_body, dim=self.count, device=self.device,
-                  inputs=[self.index, self.rest, step_values, slot, x, v])
+                  inputs=[self.index, self.rest, step_values, slot], outputs=[x, v])
 
     def generalized_force(self) -> np.ndarray:
         return np.array([self.force[0] + self.mass * self.gravity[0], self.force[1] + self.mass * self.gravity[1],
@@ -138,8 +139,9 @@ class FloatingBodies(StateOwner):
         self.slots = [upload.reserve(2) for _ in self.items]
         self.dummy_pressure = int(case.walls.dummy_pressure in ("wall", "hydrostatic"))
         volume = case.spacing ** case.physics.dimensions
-        self.volume = volume
-        self.viscous = case.physics.density * volume * case.physics.viscosity * lattice.laplacian_coefficient
+        self.pressure_support = support(lattice.re_gradient, weight_kind, volume * lattice.pressure_gradient_coefficient)
+        self.viscous_support = support(lattice.re_laplacian, weight_kind, case.physics.density * volume
+                                       * case.physics.viscosity * lattice.laplacian_coefficient)
 
     def __iter__(self):
         return iter(self.items)
@@ -191,13 +193,13 @@ class FloatingBodies(StateOwner):
     def forces(self, dt) -> None:
         """Pressure (and viscous) force of the fluid on each body's particles at the predicted positions. Launches
         only: the host reads them with the step's other diagnostics and kicks the bodies (`finish`)."""
-        s, nl, L = self.state, self.nlist, self.lattice
+        s = self.state
+        nb = self.nlist.view(s.x, s.kind)
         for b, slot in zip(self.items, self.slots):
             wp.launch(bk.fluid_force_on_body, dim=b.count, device=self.device,
-                      inputs=[b.index, s.x, s.v, s.p, s.kind, nl.neighbours, nl.count, L.re_gradient,
-                              self.weight_kind, self.volume * L.pressure_gradient_coefficient,
-                              self.dummy_pressure, L.re_laplacian, self.viscous,
-                              self.upload.device_array, slot, b.particle_force, b.particle_torque])
+                      inputs=[b.index, nb, s.v, s.p, self.pressure_support, self.viscous_support, self.dummy_pressure,
+                              self.upload.device_array, slot],
+                      outputs=[b.particle_force, b.particle_torque])
 
     def finish(self, dt: float, values: dict, gravity, where: str, step: int, time: float) -> tuple:
         """At the end of a step: sum each body's particle forces (float64, on the host, deterministic), kick its free

@@ -1,13 +1,12 @@
 """Preconditioned conjugate gradients (Jacobi by default), matrix-free, with its loop state on the device.
 
-Why not `warp.optim.linear.cg`: on the CPU its tiled dot product costs 5.8 ms per iteration at 2,025
-unknowns and 47 ms at 19,881 (measured here, warp 1.19.0, 2-core CPU), against 0.01 / 0.07 ms for
-`wp.utils.array_inner`; our CG spends most of its time in the matvec instead (bench/NOTES.md). Our dot
-product (`Dot`) allocates nothing, unlike `wp.utils.array_inner` on CUDA, so the solve can be captured.
+Why not `warp.optim.linear.cg`: on the CPU its tiled dot product costs hundreds of times what a plain reduction
+does, more than the matvec itself (bench/NOTES.md), and its loop judges the recursive residual, not the true one.
+Our dot product (`Dot`) allocates nothing, unlike `wp.utils.array_inner` on CUDA, so the solve can be captured.
 
 The operator is any object with `matvec(x, y, z, alpha, beta)` computing `z = alpha A x + beta y` and a
 `diag` array. The preconditioner is Jacobi (z = D^-1 r, fused into the update kernels) unless `solve` is given
-an object with `apply(r, z)` computing z = M r for a fixed symmetric positive definite M (mps_warp/multigrid.py);
+an object with `apply(r, z)` computing z = M r for a fixed symmetric positive definite M (physics/multigrid.py);
 `apply` must allocate nothing for the solve to be capturable. Convergence is judged on the *true* residual: when the
 recursive residual says converged, r = b - A x is recomputed and the iteration restarts if it is still
 above tolerance. Both loops are `wp.capture_while` loops, so on CUDA the solve can be captured in a graph
@@ -24,9 +23,8 @@ import warp as wp
 from ..kernels import linalg as lk
 
 
-# Launch policy of the dot product: threads per block of its tiled passes (kernels/linalg.py). Measured before
-# (H100, 2026-12-14): strided partial sums over 4,096 threads, then 64, then 1, cost 33.6 us for a pair of dot
-# products over 240k unknowns, latency-bound (each thread's 59 loads one after another).
+# Launch policy of the dot product: threads per block of its tiled passes (kernels/linalg.py); tiles keep a
+# thread's loads independent (strided partial sums were latency-bound: bench/NOTES.md).
 DOT_BLOCK = 256
 
 
@@ -134,8 +132,7 @@ class ConjugateGradient:
 
     def _restart_and_iterate(self) -> None:
         """r = b - A x and its norm; only if that is still above tolerance, the preconditioned restart and the
-        inner loop. (Until 2026-12-16 the restart was preconditioned before the check, so every solve ended with a
-        V-cycle it did not use: about 0.2 ms of a 6 ms paper-tank step on the H100.)"""
+        inner loop (so a converged solve ends without a V-cycle it would not use)."""
         A, b, x = self._operator, self._b, self._x
         A.matvec(x, b, self.r, alpha=-self._one, beta=self._one)  # r = b - A x
         self.dot(self.r, self.r, self.dots, lk.RR)

@@ -58,7 +58,7 @@ class Gauges(StateOwner):
         self.top.fill_(NO_WATER)
         wp.launch(gk.water_top, dim=s.count, device=self.device,
                   inputs=[s.x, s.kind, s.n, GAUGE_MIN_DENSITY * self.lattice.n0, self.x,
-                          GAUGE_HALF_WIDTH * self.case.spacing, self.top])
+                          GAUGE_HALF_WIDTH * self.case.spacing], outputs=[self.top])
 
     def elevations(self, values: dict) -> tuple:
         """Each gauge's elevation from the step's read-back [m], NaN where no water was found."""

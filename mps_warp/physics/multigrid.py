@@ -9,11 +9,8 @@ One application z = M r is a symmetric V-cycle: one damped-Jacobi sweep (weight 
 after, the coarse correction scaled by `correction` (over-correction: piecewise-constant prolongation
 under-estimates smooth errors), and an exact solve on the coarsest grid (at most `coarsest_cells` cells) through
 its dense inverse, built at setup by a one-thread Cholesky factorisation and one thread per column, and applied
-as a dense matvec with one thread per cell. (Until 2026-12-14 it was 8 symmetric Gauss-Seidel sweeps on one
-thread: 97 us of a 445 us cycle on the H100 paper tank; bench/NOTES.md.)
-Defaults from a sweep on a 225-row tank (70,892 particles, warm start, tolerance 1e-6; bench/NOTES.md):
-iterations 14 at (omega 0.8, correction 1.5), 18 at correction 1.3, 12 at 1.8, 10 at (0.9, 1.8); cells of
-3 l0: 16; coarsest grid of 8 cells instead of 32, or 2 sweeps instead of 8: 15. Written out,
+as a dense matvec with one thread per cell. The defaults (omega 0.9, correction 1.8, cells of 2 l0, a coarsest grid
+of 32 cells) come from a sweep on a deep tank (bench/NOTES.md). Written out,
 M = S (2 I - A S) + (I - S A) P (c B) P^T (I - A S) with S = omega D^-1 and B the coarse cycle: symmetric, and
 positive definite because omega < 2 / lambda_max(D^-1 A) (the PPE matrix is diagonally dominant, so
 lambda_max <= 2) and B is positive semi-definite. CG needs exactly that: a fixed SPD operator.
@@ -28,14 +25,10 @@ the setups between keep them and redo only the particle level: the unknowns' cel
 omega / diag of the current operator. M keeps its form with the current A at the particle level and a coarse cycle
 B of an operator a few steps old: still a fixed symmetric positive definite operator for each solve (B is the
 symmetric V-cycle of symmetric positive definite stencils), so CG's convergence is untouched; only B approximates
-(P^T A P)^-1 a little less well. Measured (CPU, mean CG iterations a step): the paper rolling box (240,324
-particles, 60 steps from rest) 9.85 with k = 1, 9.93 with 10 (+0.8 %); the dam break (400 steps) 8.66 with 1,
-9.11 with 10 (+5.1 %). The dam break loses more because its water fills cells that were empty at the build: the
-kept coarse level holds identity rows there (a Galerkin centre of 1 where the true one is 10-50), so those cells'
-correction is far too strong (a review's finding, 2026-12-16). Keeping the cells from the build too (an experiment:
-the whole setup skipped between builds) gave 8.71, and masking the restriction by the build's active cells 8.61 over
-200 steps (8.49 with k = 1): the next thing to try, not yet built. The decision is on the device (`coarse_due`,
-a `wp.capture_if`), so a captured step stays one graph.
+(P^T A P)^-1 a little less well, and where water fills cells that were empty at the build the kept level holds
+identity rows (its correction there is too strong): more iterations, the same converged answer (the measured cost
+per case: bench/NOTES.md). The decision is on the device (`coarse_due`, a `wp.capture_if`), so a captured step stays
+one graph.
 
 Allocation: everything is allocated at construction (sizes from the domain bounds and the spacing), so
 `apply` allocates nothing and can be captured in a CUDA graph inside `wp.capture_while`. `setup` (once per
@@ -57,9 +50,8 @@ from ..runtime.state import Field
 
 
 # Launch policy of the V-cycle's small levels: the levels of at most TAIL_CELLS cells (of half-width 1) run in one
-# launch of one block of TAIL_BLOCK threads (kernels/multigrid.py `tail_cycle`). Measured before (H100, paper tank,
-# 2026-12-16): each of those levels cost 3.4-6.4 us a launch in a graph however few its cells, 31.6 us a cycle for
-# the 44 x 13 grid and below (7 launches).
+# launch of one block of TAIL_BLOCK threads (kernels/multigrid.py `tail_cycle`): a launch per small level costs its
+# launch latency however few its cells (bench/NOTES.md).
 TAIL_CELLS = 1024
 TAIL_BLOCK = 256
 

@@ -1,4 +1,5 @@
-"""Neighbour list: a `wp.HashGrid` query, kept from step to step, stored as fixed-capacity columns.
+"""Neighbour list: a sorted cell list's query (kernels/neighbours.py), kept from step to step, stored as
+fixed-capacity columns.
 
 `neighbours[m, i]` is the m-th neighbour of particle i, `count[i]` how many there are. The capacity
 grows when a particle has more neighbours than fit (the build, or the solver's step, is then repeated),
@@ -40,11 +41,6 @@ def column_array(capacity: int, count: int, dtype, device) -> wp.array:
 
 
 class NeighbourList(StateOwner):
-    # The list whose hash grid was built last in this process. Warp (1.19) copies a grid's descriptor to the device
-    # from one host-side struct shared by every grid, and a captured graph's copy reads it at replay: a graph that
-    # builds this list's grid is valid only while no other grid was built since (physics/solver.py checks).
-    last_built: "NeighbourList | None" = None
-
     def __init__(self, count: int, radius: float, capacity: int, lower: np.ndarray, upper: np.ndarray, device,
                  skin: float = 0.0, reuse: bool = True, spacing: float = 1.0):
         """skin: how much of `radius` is skin (m); reuse: keep the list from update to update while it holds (else
@@ -54,9 +50,7 @@ class NeighbourList(StateOwner):
         self.skin = float(skin)
         self.half_skin = 0.5 * SKIN_MARGIN * self.skin if reuse else 0.0
         self.device = device
-        dims = [max(1, int(math.ceil((upper[d] - lower[d]) / radius)) + 1) for d in range(2)]
-        self.grid = wp.HashGrid(dims[0], dims[1], 1, device=device)
-        self.grid.reserve(count)
+        self.cells = self._cell_list(count, lower, upper, device)
         self.count = wp.zeros(count, dtype=wp.int32, device=device)
         self.neighbours = column_array(max(1, capacity), count, wp.int32, device)
         self.most = wp.zeros(1, dtype=wp.int32, device=device)
@@ -68,6 +62,17 @@ class NeighbourList(StateOwner):
         # more, and how many particles moved at least the skin less that (`check`)
         self.moved = wp.zeros(CHECKS, dtype=float, device=device)
         self.hits = wp.zeros(CHECKS, dtype=wp.int32, device=device)
+        self._view, self._view_key = None, None
+
+    def view(self, x: wp.array, kind: wp.array) -> nk.Neighbourhood:
+        """The list as the kernels read it, with the particles' positions and kinds (kernels/neighbours.py
+        `Neighbourhood`); made again only when an array behind it is new (the capacity grew)."""
+        key = (x.ptr, kind.ptr, self.neighbours.ptr, self.count.ptr)
+        if self._view_key != key:
+            view = nk.Neighbourhood()
+            view.x, view.kind, view.neighbours, view.count = x, kind, self.neighbours, self.count
+            self._view, self._view_key = view, key
+        return self._view
 
     @property
     def capacity(self) -> int:
@@ -90,11 +95,11 @@ class NeighbourList(StateOwner):
         self._list(x)
 
     def update(self, x: wp.array, v: wp.array, dt: float, acceleration: float) -> None:
-        """The step's list, with no host read (capturable): the hash grid at x, then the list again only if it is
+        """The step's list, with no host read (capturable): the cell list at x, then the list again only if it is
         stale, i.e. a particle has moved so far since the last build that, with this step's reach (|v| + acceleration
         dt) dt, it could close in on one the list left out (kernels/neighbours.py `list_is_stale`), or if the list
-        was invalidated. The hash grid is built every step: its build holds a copy from host memory, which a
-        conditional graph node may not (CUDA)."""
+        was invalidated. The cell list is sorted every step, outside the conditional node (the sort's scratch memory
+        may be allocated on the fly, which a conditional graph node may not do)."""
         self._grid(x)
         self.moved.zero_()
         self.hits.zero_()
@@ -105,14 +110,37 @@ class NeighbourList(StateOwner):
             self.stale.fill_(1)
         wp.capture_if(self.stale, self._list, x=x)
 
+    def _cell_list(self, count: int, lower, upper, device) -> nk.CellList:
+        """Cells of the list's radius over the domain [lower, upper] and two cells beyond (world cells, as
+        wp.HashGrid numbers them), with the sort's buffers."""
+        inv = np.float32(1.0) / np.float32(self.radius)  # in float32, as the kernels compute with it
+        cells = nk.CellList()
+        cells.inv = float(inv)
+        x0, y0 = (int(math.floor(float(np.float32(lower[d]) * inv))) - 2 for d in range(2))
+        x1, y1 = (int(math.floor(float(np.float32(upper[d]) * inv))) + 2 for d in range(2))
+        cells.x0, cells.y0, cells.nx, cells.ny = x0, y0, x1 - x0 + 1, y1 - y0 + 1
+        n_cells = cells.nx * cells.ny
+        self._keys = wp.zeros(2 * count, dtype=wp.int32, device=device)
+        self._values = wp.zeros(2 * count, dtype=wp.int32, device=device)
+        cells.order = self._values[:count]
+        cells.start = wp.zeros(n_cells, dtype=wp.int32, device=device)
+        cells.end = wp.zeros(n_cells, dtype=wp.int32, device=device)
+        self._key_bits = max(1, int(n_cells).bit_length())
+        return cells
+
     def _grid(self, x: wp.array) -> None:
-        self.grid.build(x, self.radius)
-        NeighbourList.last_built = self
+        """The cell list at x (capturable): keys, a stable sort by cell, each cell's range of slots."""
+        n, c = x.shape[0], self.cells
+        wp.launch(nk.cell_keys, dim=n, device=self.device, inputs=[x, c], outputs=[self._keys, self._values])
+        wp.utils.radix_sort_pairs(self._keys, self._values, n, end_bit=self._key_bits)
+        c.start.zero_()
+        c.end.zero_()
+        wp.launch(nk.cell_ranges, dim=n, device=self.device, inputs=[self._keys, n], outputs=[c.start, c.end])
 
     def _list(self, x: wp.array) -> None:
         self.most.zero_()
         wp.launch(nk.build_neighbour_list, dim=x.shape[0], device=self.device,
-                  inputs=[wp.uint64(self.grid.id), x, self.radius, self.neighbours, self.count, self.most])
+                  inputs=[self.cells, x, self.radius], outputs=[self.neighbours, self.count, self.most])
         wp.copy(self.built_at, x)
         wp.launch(nk.count_build, dim=1, device=self.device, inputs=[self.builds, self.stale])
 

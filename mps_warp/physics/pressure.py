@@ -20,6 +20,7 @@ from ..scene.lattice import LatticeConstants
 from .cg import ConjugateGradient, SolveResult
 from .multigrid import Multigrid
 from .neighbours import NeighbourList, column_array
+from .schemes import support
 
 PRECISIONS = {"float64": wp.float64, "float32": wp.float32}
 # The stored Laplacian weights W_ij: float32 whatever ppe.precision is. They are computed in float32
@@ -37,6 +38,7 @@ class PressureSolver(StateOwner):
         self.device = device
         self.lattice = lattice
         self.weight_kind = weight_kind
+        self.support = support(lattice.re_laplacian, weight_kind)
         self.source_kind = SOURCES[ppe.source]
         self.compression_only = int(ppe.density_term == "compression")
         self.gamma = ppe.gamma
@@ -88,8 +90,8 @@ class PressureSolver(StateOwner):
             self.coef = column_array(nlist.capacity, state.count, COEF_DTYPE, self.device)
         L = self.lattice
         wp.launch(pk.assemble, dim=state.count, device=self.device,
-                  inputs=[state.x, state.kind, state.surface, nlist.neighbours, nlist.count, L.re_laplacian,
-                          self.weight_kind, L.n0_laplacian, self.air, self.row, self.row_count, self.coef, self.diag])
+                  inputs=[nlist.view(state.x, state.kind), state.surface, self.support, L.n0_laplacian, self.air],
+                  outputs=[self.row, self.row_count, self.coef, self.diag])
         wp.launch(pk.source, dim=state.count, device=self.device,
                   inputs=[state.kind, state.surface, state.n, div, self.source_kind, self.compression_only, self.gamma,
                           self.rho, dt, L.n0, L.laplacian_coefficient, self.b])

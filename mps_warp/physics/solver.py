@@ -2,7 +2,7 @@
 
     walls       moving walls to their position and velocity at t + dt       [MovingWalls: only with a wavemaker]
     bodies      floating bodies drift to t + dt, their particles placed      [FloatingBodies: only with [[body]]]
-    neighbours  hash grid at the start positions; the list (radius re_max + skin) built again only when stale
+    neighbours  cell list at the start positions; the list (radius re_max + skin) built again only when stale
     viscosity   nu lap v (7)                                                 [only if physics.viscosity > 0]
     predictor   v* = v + dt (g + nu lap v), x* = x + dt v*                   (step a)
     collision   pairwise collision at x*, before the PPE sees n*            [only if collision.enabled]
@@ -40,7 +40,7 @@ from ..kernels import neighbours as nk
 from ..kernels import operators as ok
 from ..kernels import shifting as shk
 from ..kernels import surface as sk
-from ..kernels.codes import CORRECTIONS, DUMMY, GRADIENTS, KIND_NAMES, SURFACE_METHODS, WEIGHTS
+from ..kernels.codes import DUMMY, KIND_NAMES, WEIGHTS
 from ..runtime.capture import StepRunner
 from ..runtime.readback import Readback
 from ..runtime.reorder import Reordering
@@ -53,6 +53,7 @@ from .clock import Clock
 from .gauges import Gauges
 from .neighbours import NeighbourList
 from .pressure import PressureSolver
+from .schemes import Schemes
 from .walls import MovingWalls
 
 # Launch policy of the health check: this many threads, each over a strided share of the particles (one thread and
@@ -106,6 +107,7 @@ class Solver:
         self.warnings = deep_water_warnings(case, height)
         self.lattice = lattice_constants(case)
         self.weight_kind = WEIGHTS[case.mps.weight]
+        self.ops = Schemes.of(case, self.lattice)
         self.clock = Clock(case)
         self.state = ParticleState.from_particles(self.particles, self.device)
         self.nlist = self._neighbour_list()
@@ -242,12 +244,7 @@ class Solver:
     def step(self) -> StepInfo:
         clock = self.clock
         dt = clock.next_dt()
-        if NeighbourList.last_built is not self.nlist:
-            # another hash grid was built since this one (another solver in the process): Warp's shared grid
-            # descriptor no longer holds ours, so the graph that builds ours must be captured again
-            self.runner.graph.invalidate()
         values = self.runner.take(dt, clock.step_count + 1, clock.time)
-        NeighbourList.last_built = self.nlist
         clock.advance(dt)
         info = self._finish(dt, values)
         self.runner.last_good.done()
@@ -319,48 +316,42 @@ class Solver:
         return self.state.initial_order(values)
 
     # -- the MPS stages -------------------------------------------------------------------------------
-    def _launch(self, kernel, inputs) -> None:
-        wp.launch(kernel, dim=self.state.count, inputs=inputs, device=self.device)
+    def _launch(self, kernel, inputs, outputs=()) -> None:
+        wp.launch(kernel, dim=self.state.count, inputs=inputs, outputs=list(outputs), device=self.device)
 
     def neighbours(self, dt):
-        # the hash grid every step, the list only when stale; whether it held is checked after the step
+        # the cell list every step, the list only when stale; whether it held is checked after the step
         self.nlist.update(self.state.x, self.state.v, dt, self.frame.largest_acceleration)
 
+    def _view(self):
+        return self.nlist.view(self.state.x, self.state.kind)
+
     def viscosity(self, dt):
-        s, nl, L = self.state, self.nlist, self.lattice
-        coefficient = self.case.physics.viscosity * L.laplacian_coefficient
-        self._launch(ok.viscous_acceleration, [s.x, s.v, s.kind, nl.neighbours, nl.count, L.re_laplacian,
-                                               self.weight_kind, coefficient, self.work.acc])
+        self._launch(ok.viscous_acceleration, [self._view(), self.state.v, self.ops.viscosity], [self.work.acc])
 
     def predictor(self, dt):
         s = self.state
-        self._launch(ik.predict, [s.kind, self.work.acc, self.frame.gravity(self.clock.time + 0.5 * dt), dt, s.x,
-                                  s.v])
+        self._launch(ik.predict, [s.kind, self.work.acc, self.frame.gravity(self.clock.time + 0.5 * dt), dt],
+                     [s.x, s.v])
         if not self.case.collision.enabled:
             self.nlist.check(s.x, 0)  # the positions the density, surface, PPE and gradient read the list at
 
     def collision(self, dt):
-        s, nl, c = self.state, self.nlist, self.case.collision
-        self._launch(ik.collision_impulse, [s.x, s.v, s.kind, nl.neighbours, nl.count,
-                                            c.distance * self.case.spacing, c.restitution, self.work.dv])
-        self._launch(ik.apply_collision, [s.kind, self.work.dv, dt, s.x, s.v])
+        s, c = self.state, self.case.collision
+        self._launch(ik.collision_impulse, [self._view(), s.v, c.distance * self.case.spacing, c.restitution],
+                     [self.work.dv])
+        self._launch(ik.apply_collision, [s.kind, self.work.dv, dt], [s.x, s.v])
         self.nlist.check(s.x, 0)  # the positions the density, surface, PPE and gradient read the list at
 
     def density(self, dt):
-        s, nl, L = self.state, self.nlist, self.lattice
-        self._launch(nk.number_density, [s.x, nl.neighbours, nl.count, L.re_density, self.weight_kind, s.n])
+        self._launch(nk.number_density, [self._view(), self.ops.density], [self.state.n])
 
     def surface(self, dt):
-        s, nl, L, c = self.state, self.nlist, self.lattice, self.case.surface
-        low, high = (c.beta, c.beta) if c.method == "density" else (c.lower, c.upper)
-        self._launch(sk.free_surface, [s.x, s.kind, s.n, nl.neighbours, nl.count, L.re_density, self.weight_kind,
-                                       SURFACE_METHODS[c.method], L.n0, low, high, L.surface_coefficient,
-                                       c.alpha * L.f0, s.surface])
+        s = self.state
+        self._launch(sk.free_surface, [self._view(), s.n, self.ops.surface, self.ops.surface_rule], [s.surface])
 
     def divergence(self, dt):
-        s, nl, L = self.state, self.nlist, self.lattice
-        self._launch(ok.velocity_divergence, [s.x, s.v, nl.neighbours, nl.count, L.re_gradient, self.weight_kind,
-                                              L.pressure_gradient_coefficient, self.work.div])
+        self._launch(ok.velocity_divergence, [self._view(), self.state.v, self.ops.gradient], [self.work.div])
 
     def pressure_assembly(self, dt):
         self.pressure.assemble(self.state, self.nlist, self.work.div, dt)
@@ -369,23 +360,17 @@ class Solver:
         self.pressure.solve(self.state)
 
     def corrector(self, dt):
-        s, nl, L, mps = self.state, self.nlist, self.lattice, self.case.mps
-        cap = float(self.case.physics.density * self.clock.g * mps.repulsion_cap * self.case.spacing)
-        self._launch(ok.pressure_gradient, [s.x, s.p, s.kind, nl.neighbours, nl.count, L.re_gradient,
-                                            self.weight_kind, L.pressure_gradient_coefficient,
-                                            GRADIENTS[mps.gradient], int(self.pressure.dummy_pressure),
-                                            CORRECTIONS[mps.gradient_correction], s.surface, cap, self.work.grad])
-        self._launch(ik.correct, [s.kind, self.work.grad, self.case.physics.density, dt, s.x, s.v])
+        s = self.state
+        self._launch(ok.pressure_gradient, [self._view(), s.p, s.surface, self.ops.gradient,
+                                            self.ops.gradient_scheme], [self.work.grad])
+        self._launch(ik.correct, [s.kind, self.work.grad, self.case.physics.density, dt], [s.x, s.v])
         self.nlist.check(s.x, 1)  # the positions shifting reads the list at
 
     def shifting(self, dt):
-        s, nl, L, c = self.state, self.nlist, self.lattice, self.case.shifting
-        l0 = self.case.spacing
-        self._launch(shk.shifting_displacement, [s.x, s.v, s.kind, s.surface, s.n, nl.neighbours, nl.count,
-                                                 L.re_density, self.weight_kind, L.surface_coefficient,
-                                                 c.coefficient * l0, dt, c.near_surface * L.n0,
-                                                 c.max_displacement * l0, c.minimum_speed, self.work.shift])
-        self._launch(shk.apply_shift, [s.kind, self.work.shift, s.x])
+        s = self.state
+        self._launch(shk.shifting_displacement, [self._view(), s.v, s.surface, s.n, self.ops.shifting_support,
+                                                 self.ops.shifting, dt], [self.work.shift])
+        self._launch(shk.apply_shift, [s.kind, self.work.shift], [s.x])
 
     def health(self, dt):
         s, w = self.state, self.work
@@ -393,7 +378,7 @@ class Solver:
         w.counts.zero_()
         threads = min(s.count, HEALTH_THREADS)
         wp.launch(ik.health, dim=threads, device=self.device,
-                  inputs=[s.x, s.v, s.kind, s.surface, w.lower, w.upper, threads, w.speed2, w.counts])
+                  inputs=[s.x, s.v, s.kind, s.surface, w.lower, w.upper, threads], outputs=[w.speed2, w.counts])
 
 
 BUILT_IN = ("particles", "clock", "neighbours", "pressure", "walls", "bodies", "gauges")

@@ -55,7 +55,7 @@ class MovingWalls(StateOwner):
     def move(self, dt) -> None:
         s = self.state
         wp.launch(wk.move_group, dim=s.count, device=self.device,
-                  inputs=[self.group, self.rest, PISTON, self.upload.device_array, self.slot, s.x, s.v])
+                  inputs=[self.group, self.rest, PISTON, self.upload.device_array, self.slot], outputs=[s.x, s.v])
 
     def position(self, t: float) -> float:
         """The paddle's offset from its rest position at t [m]; NaN without a wavemaker."""

@@ -60,8 +60,8 @@ class RegularMotion:
     """The paddle of a regular wave, X(t) = r(t) (S/2) sin(omega t + phase) (PistonWave), for one time at a time.
 
     The solver asks for X and dX/dt twice a step on the run's critical path (the device waits): PistonWave's array
-    methods solve the dispersion relation again for the stroke on every call (20-25 us; measured on the CPU, about 3x
-    that on the GPU machine's host). These scalar versions keep the constants and repeat the array methods'
+    methods solve the dispersion relation again for the stroke on every call (tens of microseconds each;
+    bench/NOTES.md). These scalar versions keep the constants and repeat the array methods'
     operations in the same order with numpy's scalar functions, so they give the same numbers bit for bit
     (tests/test_waves.py)."""
 
