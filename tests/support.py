@@ -10,6 +10,8 @@ from typing import Any
 import numpy as np
 import warp as wp
 
+import mps_warp  # noqa: F401  (quiets Warp's log before wp.init)
+
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CASES = os.path.join(REPO, "cases")
 GOLDEN = os.path.join(REPO, "tests", "golden")
