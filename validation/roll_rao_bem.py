@@ -382,7 +382,11 @@ class BemRunner:
         cpt.set_logging("ERROR")
         self.cpt = cpt
         self.solver = cpt.BEMSolver()   # Delhommeau finite-depth Green function, indirect method
-        self.threads = threads
+        try:                            # capytaine's n_threads needs threadpoolctl; without it, no limit
+            import threadpoolctl  # noqa: F401
+            self.threads = threads
+        except ImportError:
+            self.threads = None
         self.bodies = {}
         self.cache = {}
         self.npanels = {}
@@ -664,13 +668,13 @@ def main(argv=None):
                  "k A; rao_per_wave_slope_damped with extra_damping added to B44; *_emm the independent 2D "
                  "eigenfunction solution; cog on the still-water line at the box centre, sway and heave held\n")
         fh.write("# method: 3D BEM, long box in beam seas, per metre from the difference of two lengths, "
-                 "X_2D = (X(L2) - X(L1)) / (L2 - L1)\n")
+                 "X_2D from (X(L2) - X(L1)) / (L2 - L1)\n")
         fh.write(f"# capytaine_version = {cpt.__version__}; L1_m = {L1}; L2_m = {L2}; mesh = {table_mesh}; "
                  f"mesh_ny = {ny}; mesh_nz = {nz}; mesh_dx_m = {dx}; npanels_L2 = {runner.npanels[(table_mesh, L2)]}\n")
         fh.write(f"# C44_hand = {C44:.5f}; natural_period_s = {Tn:.5f}; A44_at_Tn = {A44n:.6f}; "
                  f"B44_at_Tn = {B44n:.6f}; zeta_potential = {zeta_pot:.6f}; log_decrement = {LOG_DECREMENT_MPS}; "
                  f"zeta_decrement = {zeta_mps:.6f}; extra_damping_Nms_per_m = {B_extra:.6f}\n")
-        w = csv.writer(fh)
+        w = csv.writer(fh, lineterminator="\n")
         w.writerow(CSV_COLUMNS)
         for i, T in enumerate(periods):
             w.writerow([f"{T:.4f}", f"{omega[i]:.6f}", f"{k[i]:.6f}", f"{A44[i]:.6f}", f"{B44[i]:.6f}",
@@ -684,7 +688,7 @@ def main(argv=None):
                      "study length_raw_per_L: X(L)/L of one body; length_difference: (X(L2)-X(L1))/(L2-L1); "
                      f"mesh: difference (3, 6) m with meshes {MESHES} (panels across beam, over draft, dx m)\n")
             cols = ["period_s", "study", "mesh", "L1", "L2", "npanels", "A44", "B44", "F4_abs", "F4_phase_deg"]
-            w = csv.DictWriter(fh, fieldnames=cols)
+            w = csv.DictWriter(fh, fieldnames=cols, lineterminator="\n")
             w.writeheader()
             for r in conv_rows:
                 w.writerow({c: (f"{r[c]:.6g}" if isinstance(r[c], (float, np.floating)) else r[c]) for c in cols})

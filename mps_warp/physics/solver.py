@@ -26,6 +26,7 @@ owners (runtime/state.py): `state_dict()` / `load_state_dict()`.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time as _time
 from dataclasses import dataclass
@@ -97,10 +98,13 @@ class Solver:
     Bad input raises CaseError here, before anything runs; a step that fails raises SimulationError with the state
     from before it restorable (`restore_last_good`)."""
 
-    def __init__(self, case, device=None, capture: bool = True):
-        """capture: the launch policy's CUDA graph (runtime/capture.py); False runs plain launches everywhere."""
+    def __init__(self, case, device=None, capture: bool = True, stream=None):
+        """capture: the launch policy's CUDA graph (runtime/capture.py); False runs plain launches everywhere.
+        stream: a CUDA stream (wp.Stream) of its own, for running beside other solvers on one GPU (physics/ensemble.py);
+        None: the device's current stream."""
         self.case = case
         self.device = wp.get_device(device)
+        self.stream = stream if self.device.is_cuda else None
         self.particles = build_particles(case)
         height = fluid_height(self.particles, case.spacing)
         check_time_step(case, height)
@@ -128,6 +132,8 @@ class Solver:
                                               "gauges": self.gauges}
         self._capture = capture
         self._assemble()
+        if self.stream is not None:
+            wp.synchronize_device(self.device)  # the arrays' initial values, set on the device's own stream
 
     def _neighbour_list(self) -> NeighbourList:
         mps, p = self.case.mps, self.particles
@@ -154,7 +160,7 @@ class Solver:
 
     def _assemble(self) -> None:
         self.stages = self._assemble_stages()
-        readback = Readback(self.device)
+        readback = Readback(self.device, self.stream)
         readback.add("counts", self.work.counts)
         readback.add("speed2", self.work.speed2)
         readback.add("cg_flags", self.pressure.cg.flags)
@@ -163,7 +169,7 @@ class Solver:
             owner.add_readback(readback)
         prologue = [("upload", lambda dt: self.upload.upload())] if self.upload.needed else []
         self.runner = StepRunner(self.device, self.owners, self._prepare, prologue, self.stages, readback,
-                                 self._graph_key, self._capture, retakers=(self.nlist,))
+                                 self._graph_key, self._capture, retakers=(self.nlist,), stream=self.stream)
         self._started = _time.perf_counter()
 
     def _assemble_stages(self) -> list:
@@ -234,6 +240,8 @@ class Solver:
         """Put back what `state_dict` gave (a checkpoint's); a part that does not fit is a CaseError."""
         for name, owner in self.owners.items():
             owner.load_state_dict(state.get(name, {}), where=f"the checkpoint's {name} state")
+        if self.stream is not None:
+            wp.synchronize_device(self.device)
 
     def restore_last_good(self) -> bool:
         """After a failed step: put back the state from before it. False if the failure came before the step
@@ -242,16 +250,36 @@ class Solver:
 
     # -- the step -------------------------------------------------------------------------------------
     def step(self) -> StepInfo:
-        clock = self.clock
-        dt = clock.next_dt()
-        values = self.runner.take(dt, clock.step_count + 1, clock.time)
-        clock.advance(dt)
-        info = self._finish(dt, values)
-        self.runner.last_good.done()
-        every = self.case.particles.reorder_every
-        if every and clock.step_count % every == 0:  # after the step's checks, so a failed step never sees it
-            self.reorder()
+        """One time step: its diagnostics, or SimulationError with the state from before it restorable."""
+        self.begin_step()
+        return self.end_step()
+
+    def begin_step(self) -> None:
+        """The first half of `step`: the step chosen, its host work done and its launches queued on the solver's
+        stream, with its read-back; returns at once (other solvers' steps may be queued meanwhile)."""
+        self._dt = self.clock.next_dt()
+        with self._on_stream():
+            self.runner.launch(self._dt)
+
+    def end_step(self) -> StepInfo:
+        """The second half: wait for the step's read-back, take it again if its neighbour list did not hold, check
+        it and advance the clock."""
+        clock, dt = self.clock, self._dt
+        with self._on_stream():
+            values = self.runner.collect(dt, clock.step_count + 1, clock.time)
+            clock.advance(dt)
+            info = self._finish(dt, values)
+            self.runner.last_good.done()
+            every = self.case.particles.reorder_every
+            if every and clock.step_count % every == 0:  # after the step's checks, so a failed step never sees it
+                self.reorder()
         return info
+
+    def _on_stream(self):
+        """Launches inside go to the solver's own stream (a no-op without one)."""
+        if self.stream is None:
+            return contextlib.nullcontext()
+        return wp.ScopedStream(self.stream, sync_enter=False, sync_exit=False)
 
     def _prepare(self, dt: float) -> None:
         """The host's part of the step (the thin Python layer), before its launches: the paddle's offset and

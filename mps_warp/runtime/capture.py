@@ -68,9 +68,11 @@ class LastGood:
 class StepGraph:
     """The step's launches as one CUDA graph, or plainly (see the module's launch policy)."""
 
-    def __init__(self, device, launches: list, key, enabled: bool = True):
-        """launches: [(name, fn(dt))] in order; key(dt): what the graph bakes in (a tuple)."""
+    def __init__(self, device, launches: list, key, enabled: bool = True, stream=None):
+        """launches: [(name, fn(dt))] in order; key(dt): what the graph bakes in (a tuple); stream: where it runs
+        (None: the device's current stream)."""
         self.device = wp.get_device(device)
+        self.stream = stream
         self.launches = launches
         self.key = key
         self.enabled = enabled and self.device.is_cuda and wp.is_conditional_graph_supported()
@@ -98,7 +100,7 @@ class StepGraph:
                 self._seen = key
                 return False
             try:
-                with wp.ScopedCapture(device=self.device) as capture:
+                with wp.ScopedCapture(device=self.device, stream=self.stream) as capture:
                     for _, fn in self.launches:
                         fn(dt)
             except Exception as error:  # noqa: BLE001 - any capture failure falls back to plain launches
@@ -109,7 +111,7 @@ class StepGraph:
                 print(f"mps-warp: warning: {message}", file=sys.stderr)
                 return False
             self.graph, self.graph_key = capture.graph, key
-        wp.capture_launch(self.graph)
+        wp.capture_launch(self.graph, stream=self.stream)
         return True
 
 
@@ -118,7 +120,7 @@ class StepRunner:
     read-back, and the step taken again when a retaker asks."""
 
     def __init__(self, device, owners: dict[str, StateOwner], prepare, prologue: list, stages: list, readback: Readback,
-                 key, capture: bool = True, retakers: tuple = ()):
+                 key, capture: bool = True, retakers: tuple = (), stream=None):
         """prepare(dt): the host's part of the step, before its launches; prologue and stages: [(name, fn(dt))];
         retakers: objects with `retake(values)` (None, or a callable to run before the step is taken again) and
         `check_retaken(values, step, time)` (raises if the retaken step still failed)."""
@@ -126,7 +128,7 @@ class StepRunner:
         self.prepare = prepare
         self.stages = stages
         self.graph = StepGraph(device, [("save", self.last_good.copy_device)] + list(prologue) + list(stages), key,
-                               capture)
+                               capture, stream)
         self.readback = readback
         self.retakers = retakers
         self.retaken_steps = 0
@@ -142,8 +144,17 @@ class StepRunner:
 
     def take(self, dt: float, step: int, time: float) -> dict:
         """Run step number `step` from time `time`; its read-back values."""
+        self.launch(dt)
+        return self.collect(dt, step, time)
+
+    def launch(self, dt: float) -> None:
+        """The first half of `take`: the step's host work and launches, its read-back queued; no wait."""
         self.last_good.save_host()
-        values = self._launch(dt)
+        self._start(dt)
+
+    def collect(self, dt: float, step: int, time: float) -> dict:
+        """The second half: wait for the read-back; take the step again (and wait) if a retaker asks."""
+        values = self.readback.wait()
         for retaker in self.retakers:
             before_retake = retaker.retake(values)
             if before_retake is None:
@@ -152,12 +163,13 @@ class StepRunner:
             self.last_good.save_host()
             before_retake()
             self.retaken_steps += 1
-            values = self._launch(dt)
+            self._start(dt)
+            values = self.readback.wait()
             retaker.check_retaken(values, step, time)
         return values
 
-    def _launch(self, dt: float) -> dict:
+    def _start(self, dt: float) -> None:
         self.prepare(dt)
         self.last_good.copied = True  # the copies are the first launch: every later change comes after them
         self.graph.run(dt)
-        return self.readback.fetch()
+        self.readback.enqueue()
