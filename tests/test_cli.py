@@ -44,6 +44,30 @@ def test_missing_device(tmp_path, capsys):
     assert main(["run", write(tmp_path, MINIMAL), "--device", "gpu", "--out", str(out)]) == 2
 
 
+def test_out_folder_that_cannot_be_created_is_bad_input(tmp_path):
+    """--out through a file: exit 2 and a message naming the folder, no traceback (a subprocess, as a user runs it)."""
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    r = subprocess.run([sys.executable, "-m", "mps_warp", "run", write(tmp_path, MINIMAL), "--out",
+                        str(blocker / "run"), "--no-progress"], capture_output=True, text=True)
+    assert r.returncode == 2, r.stderr
+    assert "--out" in r.stderr and "cannot be created" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_the_first_run_says_it_compiles_kernels(tmp_path, capsys, monkeypatch):
+    import mps_warp.io.run as run
+
+    monkeypatch.setattr(run, "kernels_cached", lambda device: False)
+    assert main(["run", write(tmp_path, MINIMAL), "--out", str(tmp_path / "out"), "--no-progress",
+                 "--set", "time.end=0.002", "--set", "output.vtk=false"]) == 0
+    assert "compiling kernels, first run only" in capsys.readouterr().out
+    monkeypatch.undo()
+    assert run.kernels_cached("cpu")  # this machine has compiled them by now
+    assert main(["run", write(tmp_path, MINIMAL), "--out", str(tmp_path / "out"), "--no-progress",
+                 "--set", "time.end=0.002", "--set", "output.vtk=false"]) == 0
+    assert "compiling kernels" not in capsys.readouterr().out
+
+
 def test_check_command(tmp_path, capsys):
     assert main(["check", write(tmp_path, MINIMAL)]) == 0
     text = capsys.readouterr().out
