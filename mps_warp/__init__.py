@@ -37,4 +37,14 @@ _find_kernels()
 from .case import Case, load_case, parse_case  # noqa: E402
 from .errors import CaseError, SimulationError  # noqa: E402
 
-__all__ = ["Case", "CaseError", "SimulationError", "load_case", "parse_case", "__version__"]
+# The Python API (mps_warp/api.py), imported on first use: mps_warp.run, mps_warp.Simulation, ...
+_API = ("RunResult", "Results", "Simulation", "headline", "override", "read_results", "run", "sweep")
+__all__ = ["Case", "CaseError", "SimulationError", "load_case", "parse_case", "__version__", *_API]
+
+
+def __getattr__(name: str):
+    if name in _API:
+        from . import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module 'mps_warp' has no attribute {name!r}")

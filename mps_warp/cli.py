@@ -1,4 +1,5 @@
-"""Command line: `mps-warp run CASE.toml [--device cpu|cuda|cuda:N] [--out DIR] [--set KEY=VALUE ...]`.
+"""Command line: `mps-warp run CASE.toml [--device cpu|cuda|cuda:N] [--out DIR] [--set KEY=VALUE ...]`, `mps-warp sweep
+SWEEP.toml`, `check`, `report`, `compare`, `keys`. A thin layer over the Python API (mps_warp/api.py).
 
 Exit status: 0 done, 2 bad input (nothing written), 3 the run stopped (a diagnosis in results.h5), 4 `compare` found
 the runs different, 1 other.
@@ -44,6 +45,23 @@ def _parser() -> argparse.ArgumentParser:
     cmp.add_argument("--amplitude", type=float, default=0.05, help="bound on |B/A - 1| of each first harmonic")
     cmp.add_argument("--phase", type=float, default=10.0, help="bound on the phase of B behind A [deg]")
     sub.add_parser("keys", help="print the reference of every case key (Markdown)")
+    sw = sub.add_parser("sweep", help="run a sweep file: a base case with keys varied, every member a run "
+                                      "(docs/sweeps.md)")
+    sw.add_argument("sweep", nargs="?", help="sweep file (TOML), e.g. cases/sweeps/roll_rao_coarse.toml")
+    sw.add_argument("--device", default=None, help="cpu, cuda or cuda:N (default: the sweep file's [run] device, "
+                                                   "else cpu)")
+    sw.add_argument("--out", default=None, help="the sweep's folder (default runs/<sweep name>)")
+    sw.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a key of the base case for every member (repeatable)")
+    sw.add_argument("--parallel", type=int, default=None, metavar="N",
+                    help="members at once on the device, each on its own CUDA stream (default: the file's, else 1)")
+    sw.add_argument("--dask", action="store_true", help="run the members on a local Dask cluster (one worker per "
+                                                        "GPU, or CPU workers; needs mps-warp[sweep])")
+    sw.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="submit the members to the Dask scheduler at ADDRESS (e.g. tcp://host:8786)")
+    sw.add_argument("--workers", type=int, default=None, metavar="N", help="local Dask cluster: N workers")
+    sw.add_argument("--restart", default=None, metavar="DIR", help="continue the interrupted sweep in DIR")
+    sw.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
 
 
@@ -56,10 +74,19 @@ def main(argv: list[str] | None = None) -> int:
             print(markdown())
             return 0
         if args.command == "report":
+            from .io.sweep_table import is_sweep
+
+            if is_sweep(args.run):
+                from .analysis.sweep_report import sweep_report
+
+                sweep_report(args.run, args.png)
+                return 0
             from .analysis.report import report
 
             report(args.run, args.png)
             return 0
+        if args.command == "sweep":
+            return _sweep(args)
         if args.command == "compare":
             from .analysis.compare import EXIT_DIFFERENT, compare
 
@@ -92,6 +119,23 @@ def main(argv: list[str] | None = None) -> int:
     except SimulationError as e:
         print(f"mps-warp: the run stopped: {e}", file=sys.stderr)
         return EXIT_RUN_FAILED
+
+
+def _sweep(args) -> int:
+    from . import api
+
+    if args.restart is not None:
+        if args.sweep is not None or args.overrides or args.out is not None:
+            raise CaseError("--restart DIR continues the sweep in DIR with its own sweep file: give no SWEEP, --set "
+                            "or --out with it")
+        rows = api.sweep(args.restart, device=args.device, parallel=args.parallel, dask=args.dask,
+                         scheduler=args.scheduler, workers=args.workers, restart=True, progress=not args.no_progress)
+    else:
+        if args.sweep is None:
+            raise CaseError("mps-warp sweep: give a SWEEP file (or --restart DIR)")
+        rows = api.sweep(args.sweep, args.out, args.device, args.parallel, args.dask, args.scheduler, args.workers,
+                         overrides=args.overrides, progress=not args.no_progress)
+    return 0 if all(r["status"] == "complete" for r in rows) else EXIT_RUN_FAILED
 
 
 def _check(case) -> int:

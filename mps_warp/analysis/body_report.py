@@ -19,7 +19,7 @@ import h5py
 import numpy as np
 
 from ..physics.wavemaker import regular_wave
-from .signals import phase_average, smooth
+from .signals import harmonic, phase_average, smooth
 
 
 @dataclass
@@ -76,6 +76,33 @@ def decay_figures(t: np.ndarray, angle: np.ndarray, smoothing: float = 0.02, flo
     return DecayFigures(period, decrement, ext, mean)
 
 
+def roll_in_waves(t: np.ndarray, angle: np.ndarray, torque: np.ndarray, case, x: float) -> dict | None:
+    """A body's roll and buoyancy moment M_B in the case's regular wave, over the whole periods of the steady window
+    at the body (from t_ramp + x / c_g + T to the first reflection from the beach, or the run's end; the last two
+    periods when that window is shorter than one: `fallback`): the phase averages, their half ranges
+    (roll_amplitude [rad], moment_amplitude [N m/m]), the roll's first harmonic at the wave's frequency [rad] and
+    that per unit wave slope k H / 2 of the case's wave (linear theory's incident wave). None if the run is shorter
+    than a period after the wave's arrival."""
+    wave = regular_wave(case)
+    t_open = wave.ramp_periods * wave.period + x / wave.group_velocity + wave.period
+    t_close = t[-1]
+    if case.beach.enabled:
+        t_close = min(t_close, (2 * case.beach.toe - x) / wave.group_velocity)
+    fallback = t_close - t_open < wave.period
+    if fallback:
+        t_open, t_close = max(t[0], t[-1] - 2 * wave.period), t[-1]
+    roll = phase_average(t, angle, wave.period, (t_open, t_close))
+    moment = phase_average(t, torque, wave.period, (t_open, t_close))
+    if roll is None:
+        return None
+    sel = (t >= roll[3]) & (t <= t_close)
+    first = abs(harmonic(t[sel], angle[sel], wave.omega))
+    return {"roll": roll, "moment": moment, "periods": roll[2], "t0": roll[3], "window": (roll[3], t_close),
+            "fallback": fallback, "roll_amplitude": 0.5 * float(np.nanmax(roll[1]) - np.nanmin(roll[1])),
+            "moment_amplitude": 0.5 * float(np.nanmax(moment[1]) - np.nanmin(moment[1])),
+            "roll_first_harmonic": float(first), "roll_per_slope": float(first / (wave.k * 0.5 * wave.height))}
+
+
 def body_report(folder: Path, case, log=print) -> dict:
     results = {}
     with h5py.File(Path(folder) / "results.h5") as f:
@@ -92,28 +119,22 @@ def body_report(folder: Path, case, log=print) -> dict:
             png = Path(folder) / f"body_{name}.png"
             if case.wavemaker.kind == "regular":
                 wave = regular_wave(case)
-                x = float(g["x"][0])
-                t_open = wave.ramp_periods * wave.period + x / wave.group_velocity + wave.period
-                t_close = t[-1]
-                if case.beach.enabled:
-                    t_close = min(t_close, (2 * case.beach.toe - x) / wave.group_velocity)
-                if t_close - t_open < wave.period:
-                    t_open, t_close = max(t[0], t[-1] - 2 * wave.period), t[-1]
-                    log(f"  body {name}: no steady window before the reflection; averaging the last periods")
-                roll = phase_average(t, angle, wave.period, (t_open, t_close))
-                moment = phase_average(t, torque, wave.period, (t_open, t_close))
-                if roll is None:
+                w = roll_in_waves(t, angle, torque, case, float(g["x"][0]))
+                if w is None:
                     log(f"  body {name}: the run is shorter than a wave period after the wave's arrival")
                     continue
-                amplitude = 0.5 * float(np.nanmax(roll[1]) - np.nanmin(roll[1]))
-                m_amp = 0.5 * float(np.nanmax(moment[1]) - np.nanmin(moment[1]))
-                log(f"  body {name}: over {roll[2]} periods from t0 = {roll[3]:.2f} s: roll amplitude "
-                    f"{math.degrees(amplitude):.2f} deg, M_B amplitude {m_amp:.3f} N m/m")
-                _plot_wave(png, roll, moment)
+                if w["fallback"]:
+                    log(f"  body {name}: no steady window before the reflection; averaging the last periods")
+                log(f"  body {name}: over {w['periods']} periods from t0 = {w['t0']:.2f} s: roll amplitude "
+                    f"{math.degrees(w['roll_amplitude']):.2f} deg (first harmonic "
+                    f"{math.degrees(w['roll_first_harmonic']):.2f} deg, {w['roll_per_slope']:.3f} per unit wave "
+                    f"slope kA), M_B amplitude {w['moment_amplitude']:.3f} N m/m")
+                _plot_wave(png, w["roll"], w["moment"])
                 shots = Path(folder) / f"body_{name}_snapshots.png"
                 if _plot_snapshots(shots, g, wave.period):
                     log(f"  snapshots: {shots}")
-                results[name] = {"roll_amplitude": amplitude, "moment_amplitude": m_amp, "t0": roll[3]}
+                results[name] = {key: w[key] for key in ("roll_amplitude", "moment_amplitude", "t0",
+                                                        "roll_first_harmonic", "roll_per_slope")}
             else:
                 d = decay_figures(t, angle)
                 log(f"  body {name}: {d.text()}")

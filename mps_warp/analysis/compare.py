@@ -15,16 +15,14 @@ the RMS difference is printed, not judged (it adds the two). Exit status 0 when 
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
-import h5py
 import numpy as np
 
-from ..case import validate
 from ..errors import CaseError
+from ..io.results import read_results
 from ..physics.wavemaker import regular_wave
 from .signals import dominant_omega, harmonic
 
@@ -46,23 +44,10 @@ class SeriesComparison:
 
 def _series(path: Path) -> tuple[dict, dict[str, tuple[np.ndarray, np.ndarray]], str]:
     """The case and every history of a run: gauges `gauge <name>` [m], bodies `body <name> angle` [deg]."""
-    results = Path(path) / "results.h5"
-    if not results.exists():
-        raise CaseError(f"{str(path)!r} holds no results.h5")
-    out = {}
-    with h5py.File(results) as f:
-        case = validate(json.loads(f["case/resolved"][()]))
-        status = str(f.attrs.get("status", "?"))
-        if "gauges" in f:
-            t = f["gauges/time"][:]
-            for name in f["gauges"]:
-                if name != "time":
-                    out[f"gauge {name}"] = (t, f["gauges"][name][:].astype(float))
-        if "bodies" in f:
-            for name in f["bodies"]:
-                g = f["bodies"][name]
-                out[f"body {name} angle"] = (g["time"][:], np.degrees(g["angle"][:]))
-    return case, out, status
+    r = read_results(path)
+    out = {f"gauge {name}": (r.gauge_time, eta) for name, (_, eta) in r.gauges.items()}
+    out.update({f"body {name} angle": (b["time"], np.degrees(b["angle"])) for name, b in r.bodies.items()})
+    return r.case, out, r.status
 
 
 def compare_series(name: str, ta, ya, tb, yb, start: float, omega: float | None) -> SeriesComparison | None:

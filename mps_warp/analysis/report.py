@@ -10,16 +10,14 @@ first harmonic's phase lag behind theory, and the RMS difference from theory div
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
-import h5py
 import numpy as np
 
-from ..case import validate
 from ..errors import CaseError
+from ..io.results import read_results
 from ..physics.wavemaker import regular_wave
 from ..physics.waves import piston_elevation
 from .body_report import body_report
@@ -119,20 +117,11 @@ def reflection(t, eta1, eta2, x1, x2, wave, window) -> float:
 
 
 def load_run(folder: Path):
-    path = Path(folder) / "results.h5"
-    if not path.exists():
-        raise CaseError(f"{str(folder)!r} holds no results.h5")
-    with h5py.File(path) as f:
-        case = validate(json.loads(f["case/resolved"][()]))
-        if "gauges" not in f:
-            if "bodies" in f:
-                return case, None, {}, f.attrs["status"]
-            raise CaseError(f"{str(path)!r} has no gauges and no bodies: nothing to report")
-        t = f["gauges/time"][:]
-        gauges = {name: (float(f["gauges"][name].attrs["x"]), f["gauges"][name][:].astype(float))
-                  for name in f["gauges"] if name != "time"}
-        status = f.attrs["status"]
-    return case, t, gauges, status
+    """(case, gauge times or None, gauges, status) of a run with gauges or bodies (CaseError otherwise)."""
+    r = read_results(folder)
+    if not r.gauges and not r.bodies:
+        raise CaseError(f"{str(Path(folder) / 'results.h5')!r} has no gauges and no bodies: nothing to report")
+    return r.case, r.gauge_time, r.gauges, r.status
 
 
 def report(folder: str | Path, png: str | Path | None = None, log=print) -> list[GaugeReport]:

@@ -21,6 +21,20 @@ GAUGE_MIN_DENSITY = 0.5
 NO_WATER = -1.0e30
 
 
+def check_gauges(case, particles) -> None:
+    """Each gauge inside the tank with water under it at the start (not over the dry part of a beach): fluid
+    particles within its reading half-width. CaseError naming the gauge otherwise."""
+    fluid_x = particles.x[particles.kind == FLUID, 0]
+    half = 0.5 * case.spacing
+    for k, g in enumerate(case.gauge):
+        if not 0 < g.x < case.tank.width:
+            raise CaseError(f"gauge[{k}].x = {g.x:g} m is outside the tank (0, {case.tank.width:g}) m")
+        if not (np.abs(fluid_x - g.x) <= GAUGE_HALF_WIDTH * case.spacing).any():
+            raise CaseError(f"gauge[{k}].x = {g.x:g} m has no water under it at the start; the water spans "
+                            f"x = {fluid_x.min() - half:.6g} .. {fluid_x.max() + half:.6g} m "
+                            "(a gauge over the dry beach reads nothing)")
+
+
 class Gauges(StateOwner):
     def __init__(self, case, particles, state, lattice, device):
         self.case = case
@@ -28,23 +42,10 @@ class Gauges(StateOwner):
         self.lattice = lattice
         self.device = device
         self.names = [g.name or f"g{k}" for k, g in enumerate(case.gauge)]
-        for k, g in enumerate(case.gauge):
-            if not 0 < g.x < case.tank.width:
-                raise CaseError(f"gauge[{k}].x = {g.x:g} m is outside the tank (0, {case.tank.width:g}) m")
-            self._check_in_water(particles, k, g.x)
+        check_gauges(case, particles)
         self.x = wp.array([g.x for g in case.gauge], dtype=float, device=device)
         self.top = wp.zeros(len(case.gauge), dtype=float, device=device)
         self.still_level = still_water_depth(case)
-
-    def _check_in_water(self, particles, k: int, x: float) -> None:
-        """A gauge needs water under it at the start (not over the dry part of a beach): fluid particles within
-        its reading half-width."""
-        fluid_x = particles.x[particles.kind == FLUID, 0]
-        if not (np.abs(fluid_x - x) <= GAUGE_HALF_WIDTH * self.case.spacing).any():
-            half = 0.5 * self.case.spacing
-            raise CaseError(f"gauge[{k}].x = {x:g} m has no water under it at the start; the water spans "
-                            f"x = {fluid_x.min() - half:.6g} .. {fluid_x.max() + half:.6g} m "
-                            "(a gauge over the dry beach reads nothing)")
 
     def stages(self) -> list:
         return [("gauges", self.measure)] if self.names else []

@@ -51,11 +51,12 @@ from ..scene.lattice import LatticeConstants
 from ..scene.particles import build_particles, fluid_height
 from .bodies import FloatingBodies
 from .clock import Clock
-from .gauges import Gauges
+from .gauges import Gauges, check_gauges
 from .neighbours import NeighbourList
 from .pressure import PressureSolver
 from .schemes import Schemes
 from .walls import MovingWalls
+from .wavemaker import paddle_motion
 
 # Launch policy of the health check: this many threads, each over a strided share of the particles (one thread and
 # a contended float atomic per particle were several times slower on a GPU; bench/NOTES.md).
@@ -77,6 +78,17 @@ class StepInfo:
     gauges: tuple = ()  # surface elevation at each gauge [m], NaN where no water is found
     paddle: float = float("nan")  # wavemaker position [m]
     bodies: tuple = ()  # per body: (x, y, angle, vx, vy, omega, fx, fy, torque, torque_pressure)
+
+
+def check_case(case):
+    """Every check of a case that needs no device, as the solver makes them (its particles, the time step, the
+    wavemaker's motion, the gauges): CaseError naming the key if it fails. Returns (particles, warnings)."""
+    particles = build_particles(case)
+    height = fluid_height(particles, case.spacing)
+    check_time_step(case, height)
+    paddle_motion(case)
+    check_gauges(case, particles)
+    return particles, deep_water_warnings(case, height)
 
 
 def list_radius(case) -> float:
@@ -105,10 +117,7 @@ class Solver:
         self.case = case
         self.device = wp.get_device(device)
         self.stream = stream if self.device.is_cuda else None
-        self.particles = build_particles(case)
-        height = fluid_height(self.particles, case.spacing)
-        check_time_step(case, height)
-        self.warnings = deep_water_warnings(case, height)
+        self.particles, self.warnings = check_case(case)
         self.lattice = lattice_constants(case)
         self.weight_kind = WEIGHTS[case.mps.weight]
         self.ops = Schemes.of(case, self.lattice)

@@ -1,0 +1,64 @@
+"""A run's headline figures: the numbers a sweep's table lists for each member and a study compares (wave height at
+each gauge against linear theory, the body's roll, buoyancy moment and roll per unit wave slope in a regular wave,
+its damped period and decrement in a decay test, the solver's effort). From results.h5 alone."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..io.results import Results
+from ..physics.wavemaker import regular_wave
+from .body_report import decay_figures, roll_in_waves
+from .report import analyse_gauge, steady_window
+
+# The figures, in the sweep table's order, with their units.
+UNITS = {"wave_period": "s", "wave_height": "m", "wave_number": "1/m", "steps": "", "simulated_time": "s",
+         "cg_iterations": "", "H1": "m", "H1_over_H": "", "roll_amplitude": "deg", "roll_first_harmonic": "deg",
+         "roll_per_slope": "", "moment_amplitude": "N m/m", "damped_period": "s", "log_decrement": ""}
+
+
+def headline(r: Results) -> dict[str, float]:
+    """Flat {name: value}: `steps`, `simulated_time`, `cg_iterations` (mean a step); with a regular wave its
+    `wave_period`, `wave_height`, `wave_number` and per gauge `<gauge>.H1` (first-harmonic height over its steady
+    window) and `<gauge>.H1_over_H`; per body, in a regular wave `<body>.roll_amplitude`, `.roll_first_harmonic`
+    [deg], `.roll_per_slope` and `.moment_amplitude`, else `<body>.damped_period` and `.log_decrement`. A figure the
+    run is too short for is NaN."""
+    out: dict[str, float] = {}
+    steps = r.steps
+    out["steps"] = float(len(steps.get("time", [])))
+    out["simulated_time"] = float(steps["time"][-1]) if len(steps.get("time", [])) else 0.0
+    out["cg_iterations"] = float(np.mean(steps["cg_iterations"])) if len(steps.get("cg_iterations", [])) else math.nan
+    case = r.case
+    wave = regular_wave(case) if case.wavemaker.kind == "regular" else None
+    if wave is not None:
+        out.update(wave_period=wave.period, wave_height=wave.height, wave_number=wave.k)
+        t = r.gauge_time
+        for name, (x, eta) in r.gauges.items():
+            window = steady_window(case, wave, x, t[-1]) if t is not None and len(t) else (0.0, 0.0)
+            h1 = math.nan
+            if window[1] - window[0] >= wave.period:
+                h1 = analyse_gauge(t, eta, x, wave, window, name).harmonic_height
+            out[f"{name}.H1"] = h1
+            out[f"{name}.H1_over_H"] = h1 / wave.height
+    for name, b in r.bodies.items():
+        t = b["time"]
+        if wave is not None:
+            w = roll_in_waves(t, b["angle"], b["torque_pressure"], case, float(b["x"][0])) if len(t) > 10 else None
+            for key in ("roll_amplitude", "roll_first_harmonic"):
+                out[f"{name}.{key}"] = math.degrees(w[key]) if w else math.nan
+            out[f"{name}.roll_per_slope"] = w["roll_per_slope"] if w else math.nan
+            out[f"{name}.moment_amplitude"] = w["moment_amplitude"] if w else math.nan
+        else:
+            try:
+                d = decay_figures(t, b["angle"]) if len(t) > 10 else None
+            except (ValueError, IndexError):
+                d = None
+            out[f"{name}.damped_period"] = d.period if d else math.nan
+            out[f"{name}.log_decrement"] = d.decrement if d else math.nan
+    return out
+
+
+def unit(name: str) -> str:
+    return UNITS.get(name.rsplit(".", 1)[-1], "")

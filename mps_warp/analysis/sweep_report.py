@@ -1,0 +1,150 @@
+"""`mps-warp report SWEEP_DIR`: a sweep's table printed, and for a sweep over wave periods with a floating body
+the roll response: roll amplitude per unit wave slope (first harmonic over k H/2) against the period, with the
+roll-decay natural period marked and linear potential-flow theory beside it (a CSV of period_s and
+rao_per_wave_slope, and rao_per_wave_slope_damped where the extra damping of a decay test is added; the sweep
+file's [report] names it: validation/data/roll_rao_bem.csv is the Jung box's, from Capytaine).
+
+The comparison states the MPS curve against theory at every member's period, off resonance (periods more than
+15 % from theory's natural period) and at the peak, where potential theory lacks the viscous damping that the decay
+test measures."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import CaseError
+from ..io.sweep_table import read_manifest, read_table
+
+PERIOD_KEY = "wavemaker.period"
+OFF_RESONANCE = 0.15  # |T / T_n - 1| beyond this is off resonance
+
+
+def read_theory(path: str | Path) -> dict[str, np.ndarray]:
+    """The theory table: columns by name (lines starting with # skipped), as float arrays."""
+    path = Path(path)
+    if not path.exists():
+        raise CaseError(f"the sweep's [report] theory file {str(path)!r} does not exist")
+    lines = [line for line in path.read_text().splitlines() if line.strip() and not line.startswith("#")]
+    header = [h.strip() for h in lines[0].split(",")]
+    data = np.array([[float(v) for v in line.split(",")] for line in lines[1:]])
+    table = {name: data[:, k] for k, name in enumerate(header)}
+    if "period_s" not in table or "rao_per_wave_slope" not in table:
+        raise CaseError(f"{str(path)!r} needs columns period_s and rao_per_wave_slope")
+    return table
+
+
+def natural_period(period: np.ndarray, rao: np.ndarray) -> float:
+    """The period of the curve's peak, refined by a parabola through the three points about it."""
+    k = int(np.argmax(rao))
+    if 0 < k < len(rao) - 1:
+        t, r = period[k - 1 : k + 2], rao[k - 1 : k + 2]
+        a, b, _ = np.polyfit(t, r, 2)
+        if a < 0:
+            return float(-b / (2 * a))
+    return float(period[k])
+
+
+def sweep_report(folder: str | Path, png: str | Path | None = None, log=print) -> dict:
+    """Print the table; for a period sweep with bodies, the RAO figures and plot (FOLDER/roll_rao.png)."""
+    folder = Path(folder)
+    manifest = read_manifest(folder)
+    rows = read_table(folder)
+    members = manifest["members"]
+    log(f"{folder}: sweep {manifest['name']}, {len(rows)} of {len(members)} members ended "
+        f"({sum(1 for r in rows if r['status'] == 'complete')} complete)")
+    keys = list(members[0]["values"]) if members else []
+    for r in rows:
+        log(f"  {int(r['index']):3d} " + ", ".join(f"{k} = {r.get(k)}" for k in keys) + f": {r['status']}"
+            + (f" ({r['message'][:120]})" if r["status"] != "complete" else f", {r['wall_time_s']:.1f} s"))
+    bodies = sorted({k.split(".")[0] for r in rows for k in r if k.endswith(".roll_per_slope")})
+    if PERIOD_KEY not in keys or not bodies:
+        return {"rows": rows}
+    report = _report_section(manifest)
+    out = {"rows": rows, "bodies": {}}
+    theory = None
+    if report.get("theory"):
+        theory_path = Path(report["theory"])
+        if not theory_path.is_absolute():
+            theory_path = Path(manifest["path"]).parent / theory_path
+        theory = read_theory(theory_path)
+    for body in bodies:
+        done = [r for r in rows if r["status"] == "complete" and np.isfinite(float(r.get(f"{body}.roll_per_slope",
+                                                                                            math.nan)))]
+        if not done:
+            continue
+        period = np.array([float(r[PERIOD_KEY]) for r in done])
+        rao = np.array([float(r[f"{body}.roll_per_slope"]) for r in done])
+        order = np.argsort(period)
+        period, rao = period[order], rao[order]
+        figures = {"period": period, "rao": rao, "peak_period": natural_period(period, rao) if len(period) >= 3
+                   else math.nan}
+        log(f"  body {body}: roll per unit wave slope kA (first harmonic over k H/2 of the case's wave):")
+        lines = [f"    T = {t:.3f} s: {r:.3f}" for t, r in zip(period, rao)]
+        if theory is not None:
+            th = np.interp(period, theory["period_s"], theory["rao_per_wave_slope"])
+            damped = (np.interp(period, theory["period_s"], theory["rao_per_wave_slope_damped"])
+                      if "rao_per_wave_slope_damped" in theory else None)
+            tn = natural_period(theory["period_s"], theory["rao_per_wave_slope"])
+            figures.update(theory=th, theory_damped=damped, theory_natural_period=tn)
+            lines = [f"    T = {t:.3f} s: {r:.3f}; potential theory {a:.3f} ({100 * (r / a - 1):+.0f} %)"
+                     + (f", with the decay's damping {d:.3f} ({100 * (r / d - 1):+.0f} %)" if damped is not None
+                        else "") for t, r, a, d in zip(period, rao, th, damped if damped is not None else th)]
+            off = np.abs(period / tn - 1) > OFF_RESONANCE
+            if off.any():
+                figures["off_resonance_error"] = float(np.mean(rao[off] / th[off] - 1))
+            figures["peak_ratio"] = float(rao.max() / theory["rao_per_wave_slope"].max())
+            if damped is not None:
+                figures["peak_ratio_damped"] = float(rao.max() / theory["rao_per_wave_slope_damped"].max())
+        for line in lines:
+            log(line)
+        if theory is not None:
+            log(f"    potential theory's natural period {figures['theory_natural_period']:.3f} s, the sweep's peak "
+                f"at {figures['peak_period']:.3f} s; off resonance (|T/T_n - 1| > {OFF_RESONANCE:g}) the MPS RAO "
+                f"is {100 * figures.get('off_resonance_error', math.nan):+.1f} % of theory's on average; at the "
+                f"peak {figures['peak_ratio']:.2f} x theory's peak"
+                + (f" ({figures['peak_ratio_damped']:.2f} x with the decay's damping)" if damped is not None else ""))
+        out["bodies"][body] = figures
+    if not out["bodies"]:
+        log("  no member has the roll figures (runs too short for a steady window?): no RAO plot")
+        return out
+    path = Path(png) if png else folder / "roll_rao.png"
+    _plot(path, out["bodies"], theory, report)
+    log(f"  plot: {path}")
+    return out
+
+
+def _report_section(manifest: dict) -> dict:
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10
+        import tomli as tomllib
+    return tomllib.loads(manifest["text"]).get("report", {})
+
+
+def _plot(path: Path, bodies: dict, theory, report: dict) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    if theory is not None:
+        ax.plot(theory["period_s"], theory["rao_per_wave_slope"], "-", color="0.3", label="potential flow (BEM)")
+        if "rao_per_wave_slope_damped" in theory:
+            ax.plot(theory["period_s"], theory["rao_per_wave_slope_damped"], "--", color="0.5",
+                    label="potential flow + the decay's damping")
+    for body, f in bodies.items():
+        ax.plot(f["period"], f["rao"], "o-", label=f"MPS, {body}")
+    tn = report.get("natural_period")
+    if tn:
+        ax.axvline(tn, color="tab:red", lw=1, ls=":", label=f"roll decay T_d = {tn:.3f} s")
+    ax.set_xlabel("wave period T [s]")
+    ax.set_ylabel("roll amplitude / (k A)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)

@@ -1,0 +1,62 @@
+"""Reading a run's results.h5 (layout: docs/output.md) into numpy arrays: the case, the run's status, the step
+diagnostics, the gauges and the bodies' histories. What the reports, `mps-warp compare`, the sweep's table and a
+user's notebook read."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from ..case import validate
+from ..errors import CaseError
+
+RESULTS = "results.h5"
+
+
+@dataclass
+class Results:
+    folder: Path
+    case: object  # the case as resolved (mps_warp.case.Case)
+    status: str  # "running", "complete" or "failed"
+    message: str  # the diagnosis of a failed run
+    attrs: dict  # every attribute of results.h5 (device, versions, particle counts, wall time, ...)
+    steps: dict[str, np.ndarray]  # steps/<field>, one value per step
+    gauge_time: np.ndarray | None = None
+    gauges: dict[str, tuple[float, np.ndarray]] = field(default_factory=dict)  # name -> (x [m], elevation [m])
+    bodies: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # name -> time, x, ..., torque_pressure
+    body_attrs: dict[str, dict] = field(default_factory=dict)  # name -> mass, inertia, cog, polygon, dofs, ...
+
+    @property
+    def complete(self) -> bool:
+        return self.status == "complete"
+
+
+def read_results(folder: str | Path) -> Results:
+    """A run folder's results (CaseError if it holds no readable results.h5)."""
+    folder = Path(folder)
+    path = folder / RESULTS
+    if not path.exists():
+        raise CaseError(f"{str(folder)!r} holds no {RESULTS}")
+    try:
+        f = h5py.File(path, "r")
+    except OSError as e:
+        raise CaseError(f"{str(path)!r} cannot be read: {e}") from None
+    with f:
+        case = validate(json.loads(f["case/resolved"][()]))
+        attrs = {k: (v.item() if hasattr(v, "item") else v) for k, v in f.attrs.items()}
+        steps = {name: f["steps"][name][:] for name in f["steps"]} if "steps" in f else {}
+        out = Results(folder, case, str(attrs.get("status", "?")), str(attrs.get("message", "")), attrs, steps)
+        if "gauges" in f:
+            out.gauge_time = f["gauges/time"][:]
+            out.gauges = {name: (float(f["gauges"][name].attrs["x"]), f["gauges"][name][:].astype(float))
+                          for name in f["gauges"] if name != "time"}
+        if "bodies" in f:
+            for name, g in f["bodies"].items():
+                out.bodies[name] = {key: g[key][:] for key in g if isinstance(g[key], h5py.Dataset)}
+                out.body_attrs[name] = {k: (v.item() if hasattr(v, "item") and np.ndim(v) == 0 else v)
+                                        for k, v in g.attrs.items()}
+    return out
