@@ -3,6 +3,10 @@
 # `source .device/warp-2/setup.sh`. Logs go under $OUT.
 #   bash bench/gpu_session.sh tests   # the CUDA tests (and CPU-vs-CUDA parity); TESTS_LIMIT=seconds (560)
 #   bash bench/gpu_session.sh golden  # each golden case on CUDA against the CPU golden state; CUDA goldens in $OUT
+#   bash bench/gpu_session.sh ensemble # many scenes on one GPU: 1-16 paper rolling boxes at once (bench_ensemble.py)
+#   bash bench/gpu_session.sh rao     # the roll-RAO sweep at the paper's resolution (cases/sweeps/roll_rao.toml)
+#   bash bench/gpu_session.sh rao_restart # continue it (after a call's time limit)
+#   bash bench/gpu_session.sh dask    # a 2-member sweep through Dask on this GPU (needs the .whl wheels)
 #   bash bench/gpu_session.sh probe   # the paper-scale wave tank for 30 steps, multigrid and Jacobi
 #   bash bench/gpu_session.sh probe_tol # the same with ppe.tolerance = 1e-4 (multigrid)
 #   bash bench/gpu_session.sh probe_mg  # the paper-scale wave tank for 30 steps, multigrid only
@@ -39,6 +43,20 @@ run_case() {  # name, case file, time limit, extra --set options. Output under /
 for what in "$@"; do
   case $what in
     tests) timeout ${TESTS_LIMIT:-560} python3 -m pytest -q -rs -m cuda --durations=25 2>&1 | tail -60 | tee "$OUT/pytest_cuda.txt" ;;
+    ensemble) timeout ${ENSEMBLE_LIMIT:-400} python3 bench/bench_ensemble.py --device cuda --case cases/rolling_box.toml \
+               --members ${MEMBERS:-1,2,4,8,16} --steps ${STEPS:-100} --warmup 10 --check 2 2>&1 | grep -v Warning \
+               | tee -a "$OUT/ensemble.txt" ;;
+    rao|rao_restart)
+             if [ "$what" = rao ]; then args="cases/sweeps/roll_rao.toml --out /tmp/rao"; else args="--restart /tmp/rao"; fi
+             timeout ${RAO_LIMIT:-540} python3 -m mps_warp sweep $args --device cuda --no-progress 2>&1 | grep -v Warning \
+               | tail -30 | tee -a "$OUT/rao.txt"
+             cp /tmp/rao/sweep.csv /tmp/rao/sweep.json "$OUT/" 2>/dev/null
+             mkdir -p /tmp/rao_trim && for m in /tmp/rao/members/*; do [ -f "$m/results.h5" ] && \
+               python3 bench/trim_results.py "$m/results.h5" "/tmp/rao_trim/$(basename "$m").h5" --keep-frames 0; done
+             tar -czf "$OUT/rao_members.tgz" -C /tmp rao_trim ;;
+    dask)    timeout 300 python3 -m mps_warp sweep bench/dask_gpu_sweep.toml --device cuda --dask --out /tmp/dask_sweep \
+               --no-progress 2>&1 | grep -v Warning | tail -20 | tee -a "$OUT/dask.txt"; cat /tmp/dask_sweep/sweep.csv \
+               >> "$OUT/dask.txt" ;;
     golden) timeout 400 python3 bench/golden_diff.py --device cuda --write /tmp/golden_cuda 2>&1 | grep -v Warning \
                | tee "$OUT/golden_diff.txt"; tar -czf "$OUT/golden_cuda.tgz" -C /tmp golden_cuda ;;
     probe) for pc in multigrid jacobi; do

@@ -28,7 +28,7 @@ def trim(source: str, target: str, keep_frames: int) -> None:
                 if name != "frames":
                     g.copy(g[name], og, name=name)
             frames = og.create_group("frames")
-            for name in sorted(g["frames"])[-keep_frames:]:
+            for name in (sorted(g["frames"])[-keep_frames:] if keep_frames > 0 else []):
                 g["frames"].copy(g["frames"][name], frames, name=name)
 
 

@@ -478,10 +478,9 @@ def local_cluster(device: str, workers: int = 0):
         count = max(1, wp.get_cuda_device_count())
         try:
             from dask_cuda import LocalCUDACluster
-
-            return LocalCUDACluster(n_workers=workers or count, threads_per_worker=1)
-        except ImportError:
+        except Exception:  # noqa: BLE001 - not installed, or its CUDA bindings do not load: one worker per GPU
             return LocalCluster(n_workers=workers or count, threads_per_worker=1, processes=True)
+        return LocalCUDACluster(n_workers=workers or count, threads_per_worker=1)
     cores = os.cpu_count() or 1
     return LocalCluster(n_workers=workers or cores, threads_per_worker=1, processes=True)
 
