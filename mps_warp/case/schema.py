@@ -295,7 +295,7 @@ def markdown() -> str:
     lines = [
         "# Case file keys",
         "",
-        "Generated from `mps_warp/schema.py` by `mps-warp keys`; do not edit by hand.",
+        "Generated from `mps_warp/case/schema.py` by `mps-warp keys`; do not edit by hand.",
         "A case file is TOML. Every key below may be given in the file or overridden on the command line with",
         "`--set section.key=VALUE` (a TOML value; `--set fluid[0].x=[0.0,0.2]` for array items). Unknown keys and",
         "values outside the range are refused with exit status 2. Lengths in `l0` are multiples of",
