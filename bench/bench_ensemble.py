@@ -3,10 +3,11 @@ each) against one solo run, and each member's answers against its solo run.
 
     python bench/bench_ensemble.py --device cuda --case cases/rolling_box.toml --members 1,2,4,8,16 --steps 200
 
-The members are the case at N wave periods spread over --periods (e.g. 0.6-1.4 s). For each N: the members are
-made (the device memory they take, from the device's free memory before and after), stepped --warmup rounds (the
-first plain, the second captured), then --steps rounds timed; the table gives particle-steps per second and the
-speed-up over the solo run (the case at its own period, on the device's default stream, timed the same way).
+The members are the case at wave periods spread over --periods (e.g. 0.6-1.4 s), made once for the largest N (the
+device memory a member takes, from the device's free memory before and after); for each N the first N of them are
+stepped --warmup rounds (the first plain, the second captured), then --steps rounds timed; the table gives
+particle-steps per second and the speed-up over the solo run (the case at T = 0.8 s on the device's default stream,
+timed the same way).
 --check S: afterwards S members of the largest N are compared with solo runs of their cases over the same steps,
 field by field (on one device the same solver code gives the same numbers: bit for bit is expected).
 """
@@ -86,27 +87,21 @@ def main(argv=None) -> None:
     print(f"| date | device | members | ms a round | particle-steps/s | speed-up over solo | memory a member "
           f"[MiB] |")
     print("|---|---|---|---|---|---|---|")
-    kept = None
+    largest = max(counts)
+    periods = [round(float(v), 4) for v in (np.linspace(low, high, largest) if largest > 1 else [0.8])]
+    before = free_memory(device)
+    everyone = make(args.case, overrides, periods, device, streams=True)
+    memory = (before - free_memory(device)) / largest / 2**20 if device.is_cuda else float("nan")
     for n in counts:
-        periods = [round(float(v), 4) for v in (np.linspace(low, high, n) if n > 1 else [0.8])]
-        before = free_memory(device)
-        solvers = make(args.case, overrides, periods, device, streams=True)
-        after = free_memory(device)
-        wall = timed(solvers, args.warmup, args.steps)
+        wall = timed(everyone[:n], args.warmup, args.steps)
         rate = n * particles * args.steps / wall
-        memory = (before - after) / n / 2**20 if device.is_cuda else float("nan")
         print(f"| {datetime.date.today()} | {name} | {n} | {wall / args.steps * 1e3:.3f} | {rate:,.0f} | "
               f"{rate / solo_rate:.2f} | {memory:.0f} |", flush=True)
-        if n == max(counts):
-            kept = (periods, solvers)
-        else:
-            del solvers
-    if kept is None or args.check <= 0:
+    if args.check <= 0:
         return
-    periods, solvers = kept
-    steps_taken = solvers[0].step_count
-    for k in range(min(args.check, len(solvers))):
-        # member k against a solo run of its case, over the same number of steps
+    for k in sorted({0, largest - 1})[: args.check]:
+        # member k (stepped beside the others in every round it took part in) against a solo run of its case
+        solvers, steps_taken = everyone, everyone[k].step_count
         alone = make(args.case, overrides, [periods[k]], device, streams=False)[0]
         for _ in range(steps_taken):
             alone.step()
