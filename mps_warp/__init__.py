@@ -17,13 +17,13 @@ _wp.config.log_level = _wp.LOG_WARNING  # hide Warp's banner and module-load lin
 
 
 def _find_kernels() -> None:
-    """`mps_warp.kernels` is the repository's kernels/ folder: installed there by pip (pyproject.toml), and found
-    there when the package is used from a source tree that no install maps (e.g. PYTHONPATH=repo)."""
-    if _util.find_spec(__name__ + ".kernels") is not None:
-        return
+    """`mps_warp.kernels` is the repository's kernels/ folder: in a source tree (an editable install, or
+    PYTHONPATH=repo) the kernels/ beside this package, else the copy pip installed inside it (pyproject.toml)."""
     folder = _os.path.join(_os.path.dirname(_os.path.dirname(_os.path.abspath(__file__))), "kernels")
     init = _os.path.join(folder, "__init__.py")
     if not _os.path.exists(init):
+        if _util.find_spec(__name__ + ".kernels") is not None:
+            return
         raise ImportError(f"mps_warp.kernels not found: neither installed nor at {folder}")
     spec = _util.spec_from_file_location(__name__ + ".kernels", init, submodule_search_locations=[folder])
     module = _util.module_from_spec(spec)
