@@ -44,6 +44,13 @@ SOURCES = {"density": SOURCE_DENSITY, "mixed": SOURCE_MIXED}
 
 
 @wp.func
+def step_dt(clock: wp.array(dtype=wp.vec3), slot: int) -> float:
+    """The step's dt from the clock's upload slots (mps_warp/runtime/upload.py): clock[slot] = (dt, 0, 0) and
+    clock[slot + 1] = the frame's gravity at the step's middle."""
+    return clock[slot][0]
+
+
+@wp.func
 def carries_pressure(kind: int) -> bool:
     """Fluid and wall particles take part in the pressure Poisson equation."""
     return kind == FLUID or kind == WALL

@@ -2,7 +2,7 @@
 
 import warp as wp
 
-from .codes import DUMMY, FLUID
+from .codes import DUMMY, FLUID, step_dt
 from .neighbours import Neighbourhood
 
 wp.set_module_options({"enable_backward": False})
@@ -12,15 +12,17 @@ wp.set_module_options({"enable_backward": False})
 def predict(
     kind: wp.array(dtype=wp.int32),
     acc: wp.array(dtype=wp.vec3),
-    gravity: wp.vec3,
-    dt: float,
+    clock: wp.array(dtype=wp.vec3),
+    slot: int,
     x: wp.array(dtype=wp.vec3),
     v: wp.array(dtype=wp.vec3),
 ):
-    """Step (a): v* = v + dt (g + a_visc), x* = x + dt v*, fluid only."""
+    """Step (a): v* = v + dt (g + a_visc), x* = x + dt v*, fluid only; dt and g from the clock's slots (codes.step_dt)."""
     i = wp.tid()
     if kind[i] != FLUID:
         return
+    dt = step_dt(clock, slot)
+    gravity = clock[slot + 1]
     vi = v[i] + dt * (gravity + acc[i])
     v[i] = vi
     x[i] = x[i] + dt * vi
@@ -31,7 +33,8 @@ def correct(
     kind: wp.array(dtype=wp.int32),
     grad: wp.array(dtype=wp.vec3),
     rho: float,
-    dt: float,
+    clock: wp.array(dtype=wp.vec3),
+    slot: int,
     x: wp.array(dtype=wp.vec3),
     v: wp.array(dtype=wp.vec3),
 ):
@@ -39,6 +42,7 @@ def correct(
     i = wp.tid()
     if kind[i] != FLUID:
         return
+    dt = step_dt(clock, slot)
     dv = -dt / rho * grad[i]
     v[i] = v[i] + dv
     x[i] = x[i] + dt * dv
@@ -76,13 +80,14 @@ def collision_impulse(nb: Neighbourhood, v: wp.array(dtype=wp.vec3), distance: f
 
 @wp.kernel
 def apply_collision(
-    kind: wp.array(dtype=wp.int32), dv: wp.array(dtype=wp.vec3), dt: float, x: wp.array(dtype=wp.vec3),
-    v: wp.array(dtype=wp.vec3)
+    kind: wp.array(dtype=wp.int32), dv: wp.array(dtype=wp.vec3), clock: wp.array(dtype=wp.vec3), slot: int,
+    x: wp.array(dtype=wp.vec3), v: wp.array(dtype=wp.vec3)
 ):
     """v += dv, x += dt dv for fluid particles."""
     i = wp.tid()
     if kind[i] != FLUID:
         return
+    dt = step_dt(clock, slot)
     v[i] = v[i] + dv[i]
     x[i] = x[i] + dt * dv[i]
 

@@ -8,6 +8,7 @@ in captured CUDA graphs side by side."""
 
 import warp as wp
 
+from .codes import step_dt
 from .weight import Support, weight
 
 wp.set_module_options({"enable_backward": False})
@@ -128,7 +129,8 @@ def list_is_stale(
     x: wp.array(dtype=wp.vec3),
     v: wp.array(dtype=wp.vec3),
     built_at: wp.array(dtype=wp.vec3),
-    dt: float,
+    clock: wp.array(dtype=wp.vec3),
+    slot: int,
     acceleration: float,
     half_skin: float,
     stale: wp.array(dtype=wp.int32),
@@ -137,6 +139,7 @@ def list_is_stale(
     come within the kernel radius of a particle the list left out: |x - built_at| + (|v| + a dt) dt >= half the
     skin (two particles close in on each other by at most the sum of their moves). Never clears the flag."""
     i = wp.tid()
+    dt = step_dt(clock, slot)
     if moved(i, x, built_at) + (wp.length(v[i]) + acceleration * dt) * dt >= half_skin:
         stale[0] = 1
 

@@ -11,7 +11,7 @@ from typing import Any
 
 import warp as wp
 
-from .codes import DUMMY, SOURCE_MIXED, carries_pressure
+from .codes import DUMMY, SOURCE_MIXED, carries_pressure, step_dt
 from .neighbours import Neighbourhood
 from .weight import Support, weight
 
@@ -79,7 +79,8 @@ def source(
     compression_only: int,
     gamma: float,
     rho: float,
-    dt: float,
+    clock: wp.array(dtype=wp.vec3),
+    slot: int,
     n0: float,
     laplacian_coefficient: float,
     b: wp.array(dtype=Any),
@@ -93,6 +94,7 @@ def source(
     compression = (n[i] - n0) / n0
     if compression_only != 0:  # a support cut by the free surface reads n < n0 without the water having expanded
         compression = wp.max(compression, 0.0)
+    dt = step_dt(clock, slot)
     s = float(0.0)
     if source_kind == SOURCE_MIXED:
         s = (1.0 - gamma) * rho / dt * div[i] - gamma * rho / (dt * dt) * compression

@@ -5,7 +5,7 @@ pressure-proportional repulsion of eq. (5), which acts on a sheared arrangement 
 
 import warp as wp
 
-from .codes import FLUID
+from .codes import FLUID, step_dt
 from .neighbours import Neighbourhood
 from .weight import Support, weight
 
@@ -25,8 +25,8 @@ class Shifting:
 
 @wp.kernel
 def shifting_displacement(nb: Neighbourhood, v: wp.array(dtype=wp.vec3), surface: wp.array(dtype=wp.int32),
-                          n: wp.array(dtype=float), support: Support, params: Shifting, dt: float,
-                          shift: wp.array(dtype=wp.vec3)):
+                          n: wp.array(dtype=float), support: Support, params: Shifting,
+                          clock: wp.array(dtype=wp.vec3), slot: int, shift: wp.array(dtype=wp.vec3)):
     """dr_i = -A l0 max(|v_i|, minimum_speed) dt grad C_i with grad C_i = 2 D/n0 sum r_ij W / |r_ij|^2 (the
     concentration gradient of a uniform C = 1; it points to where the neighbours crowd), strength = A l0,
     support.coefficient = D/n0. F is accumulated in the same neighbour loop (surface.asymmetry gives only |F|). At a surface
@@ -51,6 +51,7 @@ def shifting_displacement(nb: Neighbourhood, v: wp.array(dtype=wp.vec3), surface
             s += w / (d * d) * r
             f += w / d * r
     grad_c = 2.0 * support.coefficient * s
+    dt = step_dt(clock, slot)
     dr = -params.strength * wp.max(wp.length(v[i]), params.minimum_speed) * dt * grad_c
     g = wp.length(f)
     if (surface[i] == 1 or n[i] < params.near_surface) and g > 0.0:

@@ -34,11 +34,7 @@ y = [0.0, 0.8]
 def assembled(text, device):
     """A Solver with its PPE assembled at the first step's predicted positions."""
     s = Solver(parse_case(text), device)
-    dt = s.case.time.dt
-    for name, stage in s.stages:
-        if name == "pressure_solve":
-            break
-        stage(dt)
+    s.partial_step("pressure_assembly")
     return s
 
 

@@ -72,9 +72,9 @@ def test_list_is_built_again_when_a_particle_moves_far(device):
     fluid = int(np.nonzero(s.state.kind.numpy() == 0)[0][len(x) // 3])
     x[fluid, 0] += 0.46 * s.case.mps.neighbour_skin * s.case.spacing  # past 0.9 of half the skin
     s.state.x.assign(wp.array(x, dtype=wp.vec3, device="cpu"))
-    s.nlist.update(s.state.x, s.state.v, s.case.time.dt, s.clock.g)
+    s.nlist.update(s.state.x, s.state.v, (s.upload.device_array, s.clock_slot), s.clock.g)  # the last step's dt
     assert int(s.nlist.builds.numpy()[0]) == builds + 1
-    s.nlist.update(s.state.x, s.state.v, s.case.time.dt, s.clock.g)
+    s.nlist.update(s.state.x, s.state.v, (s.upload.device_array, s.clock_slot), s.clock.g)  # the last step's dt
     assert int(s.nlist.builds.numpy()[0]) == builds + 1  # and kept again from there
 
 

@@ -13,9 +13,7 @@ from mps_warp.physics.solver import Solver
 
 def test_operator_matches_independent_matrix(device):
     s = Solver(parse_case(SMALL), device)
-    dt = s.case.time.dt
-    for name in ("neighbours", "viscosity", "predictor", "density", "surface", "divergence", "pressure_assembly"):
-        getattr(s, name)(dt)
+    dt = s.partial_step("pressure_assembly")
     N = s.state.count
     x = s.state.x.numpy().astype(float)
     kind = s.particles.kind
@@ -56,9 +54,7 @@ def test_operator_matches_independent_matrix(device):
 @pytest.mark.parametrize("term", ["signed", "compression"])
 def test_source_term_is_eq_10(device, term):
     s = Solver(parse_case(SMALL + f"\n[ppe]\ngamma = 0.3\ndensity_term = '{term}'\n"), device)
-    dt = s.case.time.dt
-    for name in ("neighbours", "viscosity", "predictor", "density", "surface", "divergence", "pressure_assembly"):
-        getattr(s, name)(dt)
+    dt = s.partial_step("pressure_assembly")
     L = s.lattice
     n, div, b = s.state.n.numpy(), s.work.div.numpy(), s.pressure.b.numpy()
     unknown = (s.particles.kind != 2) & (s.state.surface.numpy() == 0)

@@ -32,9 +32,10 @@ def shift_of(device, x, v, surface=None, strength=2.0 * L0, near_surface=0.0, ma
     params = Shifting()
     params.strength, params.near_surface = strength, near_surface * lat.n0
     params.max_shift, params.minimum_speed = max_shift, minimum_speed
+    clock = wp.array([[DT, 0.0, 0.0], [0.0, -9.81, 0.0]], dtype=wp.vec3, device=device)  # (dt, 0, 0), gravity
     wp.launch(shk.shifting_displacement, len(x), inputs=[nl.view(xa, kind), va, flags, n,
                                                           support(lat.re_density, 0, lat.surface_coefficient), params,
-                                                          DT], outputs=[out], device=device)
+                                                          clock, 0], outputs=[out], device=device)
     return out.numpy().astype(float)
 
 

@@ -94,7 +94,7 @@ class NeighbourList(StateOwner):
         self._grid(x)
         self._list(x)
 
-    def update(self, x: wp.array, v: wp.array, dt: float, acceleration: float) -> None:
+    def update(self, x: wp.array, v: wp.array, clock: tuple, acceleration: float) -> None:
         """The step's list, with no host read (capturable): the cell list at x, then the list again only if it is
         stale, i.e. a particle has moved so far since the last build that, with this step's reach (|v| + acceleration
         dt) dt, it could close in on one the list left out (kernels/neighbours.py `list_is_stale`), or if the list
@@ -105,7 +105,7 @@ class NeighbourList(StateOwner):
         self.hits.zero_()
         if self.half_skin > 0.0:
             wp.launch(nk.list_is_stale, dim=x.shape[0], device=self.device,
-                      inputs=[x, v, self.built_at, float(dt), float(acceleration), self.half_skin, self.stale])
+                      inputs=[x, v, self.built_at, *clock, float(acceleration), self.half_skin], outputs=[self.stale])
         else:
             self.stale.fill_(1)
         wp.capture_if(self.stale, self._list, x=x)

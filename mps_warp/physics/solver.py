@@ -125,6 +125,7 @@ class Solver:
         self.state = ParticleState.from_particles(self.particles, self.device)
         self.nlist = self._neighbour_list()
         self.upload = StepValues(self.device)
+        self.clock_slot = self.upload.reserve(2)  # (dt, 0, 0) and the frame's gravity at the step's middle
         self.walls = MovingWalls(case, self.particles, self.state, self.upload, self.device)
         self.bodies = FloatingBodies(case, self.particles, self.state, self.nlist, self.lattice, self.upload,
                                      self.weight_kind, self.device)
@@ -176,7 +177,7 @@ class Solver:
         readback.add("cg_dots", self.pressure.cg.dots)
         for owner in (self.nlist, self.gauges, self.bodies):
             owner.add_readback(readback)
-        prologue = [("upload", lambda dt: self.upload.upload())] if self.upload.needed else []
+        prologue = [("upload", lambda dt: self.upload.upload())]
         self.runner = StepRunner(self.device, self.owners, self._prepare, prologue, self.stages, readback,
                                  self._graph_key, self._capture, retakers=(self.nlist,), stream=self.stream)
         self._started = _time.perf_counter()
@@ -284,6 +285,21 @@ class Solver:
                 self.reorder()
         return info
 
+    def partial_step(self, until: str) -> float:
+        """The next step's launches up to and including stage `until`, plainly and with no check (the state is left
+        mid-step; for tests and diagnostics of a stage's output). Returns the step's dt."""
+        if until not in self.stage_names:
+            raise ValueError(f"no stage {until!r} in this scene; its stages: {', '.join(self.stage_names)}")
+        dt = self.clock.next_dt()
+        with self._on_stream():
+            self._prepare(dt)
+            self.upload.upload()
+            for name, stage in self.stages:
+                stage(dt)
+                if name == until:
+                    break
+        return dt
+
     def _on_stream(self):
         """Launches inside go to the solver's own stream (a no-op without one)."""
         if self.stream is None:
@@ -291,17 +307,20 @@ class Solver:
         return wp.ScopedStream(self.stream, sync_enter=False, sync_exit=False)
 
     def _prepare(self, dt: float) -> None:
-        """The host's part of the step (the thin Python layer), before its launches: the paddle's offset and
-        velocity at the step's end, the bodies' drift to their pose at the step's end (runtime/upload.py)."""
+        """The host's part of the step (the thin Python layer), before its launches: the step dt and the frame's
+        gravity, the paddle's offset and velocity at the step's end, the bodies' drift to their pose at the step's
+        end (runtime/upload.py): the step's graph reads them all from the upload, so it holds for every step."""
+        t = self.clock.time
+        self.upload.set(self.clock_slot, (dt, 0.0, 0.0))
+        self.upload.set(self.clock_slot + 1, tuple(self.frame.gravity(t + 0.5 * dt)))
         self.walls.prepare(self.clock.time, dt)
         self.bodies.prepare(self.clock.time, dt)
 
     def _graph_key(self, dt: float) -> tuple:
-        """What the step's graph holds besides the arrays allocated once: the step, the frame's gravity, and the
-        arrays that are reallocated when the neighbour list grows."""
-        g = self.frame.gravity(self.clock.time + 0.5 * dt)
+        """What the step's graph holds besides the arrays allocated once and the uploaded values: the arrays that
+        are reallocated when the neighbour list grows."""
         p = self.pressure
-        return (dt, tuple(g), self.nlist.grown, self.nlist.neighbours.ptr, p.coef.ptr, p.row.ptr, id(p.multigrid))
+        return (self.nlist.grown, self.nlist.neighbours.ptr, p.coef.ptr, p.row.ptr, id(p.multigrid))
 
     def _finish(self, dt: float, values: dict) -> StepInfo:
         """The step's checks and diagnostics from its read-back; raises SimulationError if it failed."""
@@ -358,18 +377,21 @@ class Solver:
 
     def neighbours(self, dt):
         # the cell list every step, the list only when stale; whether it held is checked after the step
-        self.nlist.update(self.state.x, self.state.v, dt, self.frame.largest_acceleration)
+        self.nlist.update(self.state.x, self.state.v, self._clock(), self.frame.largest_acceleration)
 
     def _view(self):
         return self.nlist.view(self.state.x, self.state.kind)
+
+    def _clock(self) -> tuple:
+        """(the uploaded values, the clock's slot): where the step's kernels read dt and the frame's gravity."""
+        return self.upload.device_array, self.clock_slot
 
     def viscosity(self, dt):
         self._launch(ok.viscous_acceleration, [self._view(), self.state.v, self.ops.viscosity], [self.work.acc])
 
     def predictor(self, dt):
         s = self.state
-        self._launch(ik.predict, [s.kind, self.work.acc, self.frame.gravity(self.clock.time + 0.5 * dt), dt],
-                     [s.x, s.v])
+        self._launch(ik.predict, [s.kind, self.work.acc, *self._clock()], [s.x, s.v])
         if not self.case.collision.enabled:
             self.nlist.check(s.x, 0)  # the positions the density, surface, PPE and gradient read the list at
 
@@ -377,7 +399,7 @@ class Solver:
         s, c = self.state, self.case.collision
         self._launch(ik.collision_impulse, [self._view(), s.v, c.distance * self.case.spacing, c.restitution],
                      [self.work.dv])
-        self._launch(ik.apply_collision, [s.kind, self.work.dv, dt], [s.x, s.v])
+        self._launch(ik.apply_collision, [s.kind, self.work.dv, *self._clock()], [s.x, s.v])
         self.nlist.check(s.x, 0)  # the positions the density, surface, PPE and gradient read the list at
 
     def density(self, dt):
@@ -391,7 +413,7 @@ class Solver:
         self._launch(ok.velocity_divergence, [self._view(), self.state.v, self.ops.gradient], [self.work.div])
 
     def pressure_assembly(self, dt):
-        self.pressure.assemble(self.state, self.nlist, self.work.div, dt)
+        self.pressure.assemble(self.state, self.nlist, self.work.div, self._clock())
 
     def pressure_solve(self, dt):
         self.pressure.solve(self.state)
@@ -400,13 +422,13 @@ class Solver:
         s = self.state
         self._launch(ok.pressure_gradient, [self._view(), s.p, s.surface, self.ops.gradient,
                                             self.ops.gradient_scheme], [self.work.grad])
-        self._launch(ik.correct, [s.kind, self.work.grad, self.case.physics.density, dt], [s.x, s.v])
+        self._launch(ik.correct, [s.kind, self.work.grad, self.case.physics.density, *self._clock()], [s.x, s.v])
         self.nlist.check(s.x, 1)  # the positions shifting reads the list at
 
     def shifting(self, dt):
         s = self.state
         self._launch(shk.shifting_displacement, [self._view(), s.v, s.surface, s.n, self.ops.shifting_support,
-                                                 self.ops.shifting, dt], [self.work.shift])
+                                                 self.ops.shifting, *self._clock()], [self.work.shift])
         self._launch(shk.apply_shift, [s.kind, self.work.shift], [s.x])
 
     def health(self, dt):

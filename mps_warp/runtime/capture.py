@@ -1,12 +1,14 @@
 """How a step's launches run: the rollback copies, one CUDA graph for the whole step, the read-back, and the step
 taken again when a check after it asks for that.
 
-Launch policy: on CUDA (where Warp supports conditional graph nodes) the step's launches - the prologue (the
-last-good copies, the host's per-step values, runtime/upload.py) and every stage - are captured in one CUDA graph
-the second time they run with the same key (a first run is plain: it loads the kernels and sizes the sorts' scratch
-memory) and replayed from then on; the key holds what a graph bakes in besides arrays allocated once (the step dt,
-the frame's gravity, arrays reallocated when the neighbour list grows). Nothing inside a step waits for the host: the
-diagnostics are read back once after it (runtime/readback.py). On the CPU the same launches run plainly.
+Launch policy: the step's launches - the prologue (the last-good copies, the host's per-step values,
+runtime/upload.py) and every stage - are captured in one graph the second time they run with the same key (a first
+run is plain: it loads the kernels and sizes the sorts' scratch memory) and replayed from then on; the key holds what
+a graph bakes in besides arrays allocated once (the step dt, the frame's gravity, arrays reallocated when the
+neighbour list grows). On CUDA that is a CUDA graph (where Warp supports conditional nodes); on the CPU, where Warp
+records and replays graphs too (warp-lang 1.20 and later), a CPU graph, which spares each launch Python's work (with
+an older Warp the CPU runs the launches plainly). The results are the plain launches' bit for bit. Nothing inside a
+step waits for the host: the diagnostics are read back once after it (runtime/readback.py).
 
 A retaken step: after the read-back, each `retaker` may ask for the step to be taken again (the neighbour list
 outgrew its capacity, or was outrun inside the step). The state is put back from the last-good copies, the retaker
@@ -21,6 +23,15 @@ import warp as wp
 
 from .readback import Readback
 from .state import StateOwner
+
+
+def graphs_supported(device) -> bool:
+    """Whether Warp captures and replays a step on this device: CUDA with conditional graph nodes, or the CPU with a
+    Warp that records CPU graphs (1.20 and later)."""
+    device = wp.get_device(device)
+    if device.is_cuda:
+        return wp.is_conditional_graph_supported()
+    return tuple(int(p) for p in wp.config.version.split(".")[:2]) >= (1, 20)
 
 
 class LastGood:
@@ -75,7 +86,7 @@ class StepGraph:
         self.stream = stream
         self.launches = launches
         self.key = key
-        self.enabled = enabled and self.device.is_cuda and wp.is_conditional_graph_supported()
+        self.enabled = enabled and graphs_supported(self.device)
         self.graph = None
         self.graph_key = None
         self._seen = None  # the key of the last plain run
