@@ -10,7 +10,9 @@ Three passes over the same steps, each from the case's start with a fresh solver
   plain         the same with the graph off (every launch through Python), timed per step
   instrumented  plain launches, each stage wrapped (bench/stage_timing.py `instrumented`): wall and thread-CPU time
                 per stage and the Warp calls each makes (wp.launch, wp.launch_tiled, recorded launches replayed,
-                wp.copy, radix sorts); the split is of the plain step, not the captured one
+                wp.copy, radix sorts); the split of the plain step
+  captured-by-stage  each stage captured in a CPU graph of its own and replayed, timed per stage: the split of the
+                captured step (the whole step's graph, cut at the stages' boundaries)
 
 Then the cost of one launch with nothing to do: an empty kernel through wp.launch (1 and 8 arguments), a recorded
 launch (`Launch.launch`), and the same launches replayed from a CPU graph. The split is grouped as bench/bench_step.py
@@ -292,7 +294,8 @@ def main(argv=None):
         out.append(f"| {name} | {1e3 * r['wall'].mean():.2f} | {1e3 * r['cpu'].mean():.2f} | {r['its'].mean():.1f} | "
                    f"{calls:.1f} | {captures} | {'/'.join(map(str, r['gc_passes']))} | {r['load']:.2f} |")
     over = launch_overhead(device, first["solver"].particles.count)
-    per_launch = over["wp.launch, 8 arguments"] * 1e-3
+    cost = {"launch": over["wp.launch, 8 arguments"], "launch_tiled": over["wp.launch, 8 arguments"],
+            "recorded": over["recorded launch (Launch.launch), 8 arguments"]}
     plain, cap = results.get("instrumented"), results.get("captured-by-stage")
     if plain is not None or cap is not None:
         names = list((plain or cap)["hook"].wall)
@@ -300,8 +303,8 @@ def main(argv=None):
         out += ["", "Stage split: 'plain' = the instrumented pass (every launch through Python, a synchronisation "
                 "around each stage); 'captured' = each stage replayed from a CPU graph of its own (the steps before "
                 "a stage's capture left out). CPU = the thread's CPU time.", "",
-                "| stage | plain ms/step wall | plain ms/step CPU | plain share | Warp calls/step | calls x empty "
-                "wp.launch, ms/step | captured ms/step wall | captured ms/step CPU | captured share |",
+                "| stage | plain ms/step wall | plain ms/step CPU | plain share | Warp calls/step (plain) | plain - "
+                "captured CPU, ms/step | captured ms/step wall | captured ms/step CPU | captured share |",
                 "|---|---|---|---|---|---|---|---|---|"]
         rows = {}
         for k in names:
@@ -319,7 +322,7 @@ def main(argv=None):
 
         def line(label, r):
             return (f"| {label} | {1e3 * r[0]:.3f} | {1e3 * r[1]:.3f} | {100 * r[1] / tp:.1f} % | {r[2]:.1f} | "
-                    f"{per_launch * r[2] * 1e3:.3f} | {1e3 * r[3]:.3f} | {1e3 * r[4]:.3f} | {100 * r[4] / tc:.1f} % |")
+                    f"{1e3 * (r[1] - r[4]):.3f} | {1e3 * r[3]:.3f} | {1e3 * r[4]:.3f} | {100 * r[4] / tc:.1f} % |")
 
         groups = {c: [0.0] * 6 for c in COLUMNS}
         for k, r in rows.items():
@@ -335,6 +338,17 @@ def main(argv=None):
         out.append(line("sum of stages", total))
     out += ["", f"Empty-kernel launch on the CPU, {first['solver'].particles.count:,} threads (us per launch):", ""]
     out += [f"- {k}: {v:.2f} us" for k, v in over.items()]
+    if plain is not None:
+        n = len(plain["wall"])
+        kinds = {k: v / n for k, v in plain["calls"].items() if v}
+        est = sum(cost.get(k, 0.0) * v for k, v in kinds.items()) * 1e-3
+        out += ["", f"Warp calls a plain step makes from Python: {', '.join(f'{k} {v:.1f}' for k, v in kinds.items())}; "
+                f"at the empty launches' cost (wp.launch and launch_tiled {cost['launch']:.1f} us, recorded "
+                f"{cost['recorded']:.1f} us; copies and sorts not counted) {est:.2f} ms/step"]
+        if "captured" in results:
+            c = results["captured"]
+            out.append(f"Plain step - captured step (thread CPU): {1e3 * (plain['cpu'].mean() - c['cpu'].mean()):.2f} "
+                       f"ms/step ({1e3 * plain['cpu'].mean():.2f} - {1e3 * c['cpu'].mean():.2f})")
     r = plain or first
     its = r["its"]
     out += ["", f"CG iterations a step: mean {its.mean():.1f}, median {np.median(its):.0f}, min {its.min()}, "

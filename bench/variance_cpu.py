@@ -10,7 +10,9 @@ share of one core; context switches (voluntary, involuntary); the machine's CPU 
 kernel modules compiled in the run (new entries of Warp's kernel cache); and from results.h5 the steps' own times
 (steps/wall_time), their median and the slowest 1 % (a run slowed throughout by sharing the cores has a slower
 median; one slowed by a compile or a frame has a few slow steps). --cold-cache adds a first run with an empty
-kernel cache (WARP_CACHE_PATH in a temp folder): what a run costs that compiles every kernel.
+kernel cache (WARP_CACHE_PATH in a temp folder): what a run costs that compiles every kernel. Before each run a
+fixed piece of pure-Python work is timed in CPU time (calibration): the core's own speed (clock, the host's other
+tenants), apart from this machine's other processes.
 """
 
 from __future__ import annotations
@@ -40,6 +42,19 @@ def proc_stat() -> tuple[float, float, float]:
     return (user + nice + system + irq + softirq) / HZ, (idle + iowait) / HZ, steal / HZ
 
 
+def calibrate() -> float:
+    """CPU-seconds of a fixed piece of pure-Python work (the best of 3): the core's speed as this process sees it,
+    which a slower clock or a busy sibling on the host would lengthen while other processes here would not."""
+    best = float("inf")
+    for _ in range(3):
+        c0 = time.thread_time()
+        total = 0
+        for i in range(1_000_000):
+            total += i * i
+        best = min(best, time.thread_time() - c0)
+    return best
+
+
 def cache_entries(cache: Path) -> set[str]:
     return set(os.listdir(cache)) if cache.exists() else set()
 
@@ -60,6 +75,7 @@ def one_run(case: Path, vtk: bool, work: Path, tag: str, env) -> dict:
         cmd += ["--set", "output.vtk=false"]
     cache = warp_cache_dir(env)
     before_cache = cache_entries(cache)
+    speed = calibrate()
     load = os.getloadavg()[0]
     s0 = proc_stat()
     t0 = time.perf_counter()
@@ -80,7 +96,7 @@ def one_run(case: Path, vtk: bool, work: Path, tag: str, env) -> dict:
     cpu = ru.ru_utime + ru.ru_stime
     busy = s1[0] - s0[0]
     frames = len(list(out.glob("**/*.vtu")))
-    r = {"tag": tag, "vtk": vtk, "load": load, "wall": wall, "loop": float(m.group(2)), "steps": int(m.group(1).replace(",", "")),
+    r = {"tag": tag, "vtk": vtk, "calibration_ms": 1e3 * speed, "load": load, "wall": wall, "loop": float(m.group(2)), "steps": int(m.group(1).replace(",", "")),
          "user": ru.ru_utime, "sys": ru.ru_stime, "cpu": cpu, "nvcsw": ru.ru_nvcsw, "nivcsw": ru.ru_nivcsw,
          "maxrss_mb": ru.ru_maxrss / 1024, "machine_busy": busy, "others": busy - cpu, "steal": s1[2] - s0[2],
          "compiled": len(cache_entries(cache) - before_cache), "frames": frames,
@@ -119,15 +135,16 @@ def main(argv=None):
               f"(user {r['user']:.2f} sys {r['sys']:.2f}) cpu/wall {r['cpu'] / r['wall']:.2f} others "
               f"{r['others']:.1f} s steal {r['steal']:.2f} s nivcsw {r['nivcsw']} compiled {r['compiled']} frames "
               f"{r['frames']} step median {r['step_median_ms']:.2f} ms p99 {r['step_p99_ms']:.2f} ms first step "
-              f"{r['first_step_s']:.2f} s", flush=True)
+              f"{r['first_step_s']:.2f} s calibration {r['calibration_ms']:.1f} ms", flush=True)
     print()
     print("| run | load before | wall s | loop s | CPU s (user+sys) | CPU/wall | others' CPU s | steal s | "
-          "invol. switches | modules compiled | step median ms | step p99 ms | first step s |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "invol. switches | modules compiled | step median ms | step p99 ms | first step s | calibration ms |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(f"| {r['label']} | {r['load']:.2f} | {r['wall']:.2f} | {r['loop']:.2f} | {r['cpu']:.2f} | "
               f"{r['cpu'] / r['wall']:.2f} | {r['others']:.1f} | {r['steal']:.2f} | {r['nivcsw']:,} | {r['compiled']} | "
-              f"{r['step_median_ms']:.2f} | {r['step_p99_ms']:.2f} | {r['first_step_s']:.2f} |")
+              f"{r['step_median_ms']:.2f} | {r['step_p99_ms']:.2f} | {r['first_step_s']:.2f} | "
+              f"{r['calibration_ms']:.1f} |")
     print()
     for name, sel in (("VTK", [r for r in rows if r["vtk"] and "cold" not in r["label"]]),
                       ("no VTK", [r for r in rows if not r["vtk"] and "cold" not in r["label"]])):
@@ -142,7 +159,7 @@ def main(argv=None):
     sel = [r for r in rows if "cold" not in r["label"]]
     if len(sel) > 2:
         loop = np.array([r["loop"] for r in sel])
-        for key in ("load", "others", "cpu"):
+        for key in ("load", "others", "cpu", "calibration_ms"):
             x = np.array([r[key] for r in sel])
             if np.std(x) > 0:
                 print(f"correlation of the run's loop time with {key}: {np.corrcoef(x, loop)[0, 1]:+.2f}")
