@@ -95,7 +95,7 @@ def one_run(case: Path, vtk: bool, work: Path, tag: str, env) -> dict:
     per_step = np.diff(w)  # steps 2 on; the first (w[0]) holds the solver's start: the kernels' load, frame 0
     cpu = ru.ru_utime + ru.ru_stime
     busy = s1[0] - s0[0]
-    frames = len(list(out.glob("**/*.vtu")))
+    frames = len(list(out.glob("frames/*.vtp")))
     r = {"tag": tag, "vtk": vtk, "calibration_ms": 1e3 * speed, "load": load, "wall": wall, "loop": float(m.group(2)), "steps": int(m.group(1).replace(",", "")),
          "user": ru.ru_utime, "sys": ru.ru_stime, "cpu": cpu, "nvcsw": ru.ru_nvcsw, "nivcsw": ru.ru_nivcsw,
          "maxrss_mb": ru.ru_maxrss / 1024, "machine_busy": busy, "others": busy - cpu, "steal": s1[2] - s0[2],

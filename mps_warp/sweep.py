@@ -40,7 +40,8 @@ SECTIONS = {
     "sweep": {"name": str, "base": str, "description": str, "mode": str},
     "run": {"parallel": int, "checkpoint_every": int, "device": str, "dask": bool, "scheduler": str,
             "workers": int},
-    "report": {"natural_period": float, "natural_period_source": str, "theory": str, "theory_source": str},
+    "report": {"natural_period": float, "natural_period_source": str, "decrement": float, "theory": str,
+               "theory_source": str},
 }
 MODES = ("product", "zip")
 DEFAULT_CHECKPOINT_EVERY = 500

@@ -22,18 +22,49 @@ PERIOD_KEY = "wavemaker.period"
 OFF_RESONANCE = 0.15  # |T / T_n - 1| beyond this is off resonance
 
 
-def read_theory(path: str | Path) -> dict[str, np.ndarray]:
-    """The theory table: columns by name (lines starting with # skipped), as float arrays."""
+def read_theory(path: str | Path) -> dict:
+    """The theory table: columns by name as float arrays, and "meta": the `key = value` pairs of its # lines."""
     path = Path(path)
     if not path.exists():
         raise CaseError(f"the sweep's [report] theory file {str(path)!r} does not exist")
-    lines = [line for line in path.read_text().splitlines() if line.strip() and not line.startswith("#")]
+    text = path.read_text().splitlines()
+    meta = {}
+    for line in text:
+        if line.startswith("#"):
+            for part in line.lstrip("#").split(";"):
+                key, eq, value = part.partition("=")
+                if eq:
+                    try:
+                        meta[key.strip()] = float(value)
+                    except ValueError:
+                        meta[key.strip()] = value.strip()
+    lines = [line for line in text if line.strip() and not line.startswith("#")]
     header = [h.strip() for h in lines[0].split(",")]
     data = np.array([[float(v) for v in line.split(",")] for line in lines[1:]])
     table = {name: data[:, k] for k, name in enumerate(header)}
     if "period_s" not in table or "rao_per_wave_slope" not in table:
         raise CaseError(f"{str(path)!r} needs columns period_s and rao_per_wave_slope")
+    table["meta"] = meta
     return table
+
+
+def theory_with_decrement(table: dict, decrement: float, g: float = 9.8) -> np.ndarray | None:
+    """Theory's roll RAO per unit wave slope with a linear damping added that gives the logarithmic `decrement` at
+    theory's natural period: zeta = delta / sqrt(4 pi^2 + delta^2), B = 2 zeta omega_n (I + A44) at omega_n, the
+    extra over the radiation damping added at every period. Needs the coefficient columns (A44, B44, F4, C44, k)
+    and the body's inertia in the table's header; None without them."""
+    need = ("A44_kgm2_per_m", "B44_Nms_per_m", "F4_abs_Nm_per_m_per_m", "C44_Nm_per_m_per_rad", "k_1_m")
+    inertia = table.get("meta", {}).get("inertia_kgm2_per_m")
+    if not all(n in table for n in need) or not isinstance(inertia, float):
+        return None
+    T, A, B, F, C, k = (table[n] for n in ("period_s",) + need[:4] + ("k_1_m",))
+    w = 2 * np.pi / T
+    tn = natural_period(T, table["rao_per_wave_slope"])
+    wn = 2 * np.pi / tn
+    zeta = decrement / math.sqrt(4 * math.pi**2 + decrement**2)
+    extra = 2 * zeta * wn * (inertia + np.interp(tn, T, A)) - np.interp(tn, T, B)
+    rao = F / np.abs(C - w**2 * (inertia + A) - 1j * w * (B + max(extra, 0.0)))
+    return rao / k
 
 
 def natural_period(period: np.ndarray, rao: np.ndarray) -> float:
@@ -89,6 +120,14 @@ def sweep_report(folder: str | Path, png: str | Path | None = None, log=print) -
                       if "rao_per_wave_slope_damped" in theory else None)
             tn = natural_period(theory["period_s"], theory["rao_per_wave_slope"])
             figures.update(theory=th, theory_damped=damped, theory_natural_period=tn)
+            if report.get("decrement"):
+                own = theory_with_decrement(theory, float(report["decrement"]))
+                if own is not None:
+                    theory["rao_with_decrement"] = own
+                    figures["peak_ratio_own_decrement"] = float(rao.max() / own.max())
+                    log(f"    theory with this sweep's decay decrement {report['decrement']:g}: peak "
+                        f"{own.max():.3f} at {theory['period_s'][int(np.argmax(own))]:.3f} s; the sweep's peak is "
+                        f"{figures['peak_ratio_own_decrement']:.2f} x it")
             lines = [f"    T = {t:.3f} s: {r:.3f}; potential theory {a:.3f} ({100 * (r / a - 1):+.0f} %)"
                      + (f", with the decay's damping {d:.3f} ({100 * (r / d - 1):+.0f} %)" if damped is not None
                         else "") for t, r, a, d in zip(period, rao, th, damped if damped is not None else th)]
@@ -135,7 +174,10 @@ def _plot(path: Path, bodies: dict, theory, report: dict) -> None:
         ax.plot(theory["period_s"], theory["rao_per_wave_slope"], "-", color="0.3", label="potential flow (BEM)")
         if "rao_per_wave_slope_damped" in theory:
             ax.plot(theory["period_s"], theory["rao_per_wave_slope_damped"], "--", color="0.5",
-                    label="potential flow + the decay's damping")
+                    label="potential flow + damping of decrement 0.32")
+        if "rao_with_decrement" in theory:
+            ax.plot(theory["period_s"], theory["rao_with_decrement"], ":", color="0.2",
+                    label=f"potential flow + damping of decrement {report['decrement']:g}")
     for body, f in bodies.items():
         ax.plot(f["period"], f["rao"], "o-", label=f"MPS, {body}")
     tn = report.get("natural_period")
