@@ -33,6 +33,7 @@ except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
 
 from .case import load_case
+from .case.loading import read_input
 from .errors import CaseError
 from .io.sweep_table import MANIFEST, MEMBERS, TABLE, is_sweep, read_table, write_atomic, write_manifest, write_table
 
@@ -79,14 +80,7 @@ class Sweep:
 # -- the sweep file ----------------------------------------------------------------------------------------------
 def load_sweep(path: str | Path, base_overrides: list[str] | None = None) -> Sweep:
     """Read a sweep file and validate every member's case (CaseError naming the key if one is bad)."""
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise CaseError(f"sweep file {str(path)!r} does not exist") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise CaseError(f"sweep file {str(path)!r} cannot be read: {e}") from None
-    return parse_sweep(text, str(path), base_overrides)
+    return parse_sweep(read_input(path, "sweep file"), str(path), base_overrides)
 
 
 def parse_sweep(text: str, path: str = "sweep.toml", base_overrides: list[str] | None = None) -> Sweep:

@@ -56,16 +56,20 @@ class Case:
         return self.particles.spacing
 
 
+def read_input(path: str | Path, what: str = "case file") -> str:
+    """A user's input file's text, or a CaseError saying it does not exist or cannot be read."""
+    try:
+        return Path(path).read_text()
+    except FileNotFoundError:
+        raise CaseError(f"{what} {str(path)!r} does not exist") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise CaseError(f"{what} {str(path)!r} cannot be read: {e}") from None
+
+
 def load_case(path: str | Path, overrides: list[str] | None = None) -> Case:
     """Read a case file, apply `KEY=VALUE` overrides, validate."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise CaseError(f"case file {str(path)!r} does not exist") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise CaseError(f"case file {str(path)!r} cannot be read: {e}") from None
-    return parse_case(text, overrides or [], name=path.stem, path=str(path))
+    return parse_case(read_input(path), overrides or [], name=path.stem, path=str(path))
 
 
 def parse_case(text: str, overrides: list[str] | None = None, name: str = "case", path: str = "") -> Case:

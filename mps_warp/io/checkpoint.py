@@ -21,6 +21,7 @@ import numpy as np
 from .. import __version__
 from ..case import parse_case
 from ..errors import CaseError
+from .results import open_h5
 
 NAME = "checkpoint.h5"
 FORMAT = 2  # the layout of state/: one group per owner of the solver's state
@@ -59,13 +60,8 @@ def write_checkpoint(folder: Path, solver, output, next_frame: float) -> Path:
 def read_checkpoint(folder: Path):
     """(case, checkpoint attributes, the solver's state by owner) from DIR/checkpoint.h5."""
     path = Path(folder) / NAME
-    if not path.exists():
-        raise CaseError(f"--restart {str(folder)!r}: no {NAME} there (run with --checkpoint-every N to write one)")
-    try:
-        f = h5py.File(path, "r")
-    except OSError as e:
-        raise CaseError(f"--restart {str(folder)!r}: {NAME} cannot be read: {e}") from None
-    with f:
+    with open_h5(path, f"--restart {str(folder)!r}: no {NAME} there (run with --checkpoint-every N to write one)",
+                 f"--restart {str(folder)!r}: {NAME}") as f:
         if int(f.attrs.get("format", 1)) != FORMAT:
             raise CaseError(f"--restart {str(folder)!r}: {NAME} was written by an earlier version of mps-warp "
                             f"(checkpoint format {int(f.attrs.get('format', 1))}, this version reads {FORMAT}): run the "

@@ -17,6 +17,16 @@ from ..errors import CaseError
 RESULTS = "results.h5"
 
 
+def open_h5(path: Path, missing: str, what: str) -> h5py.File:
+    """An HDF5 file opened for reading, or a CaseError: `missing` if it is not there, else `what` cannot be read."""
+    if not path.exists():
+        raise CaseError(missing)
+    try:
+        return h5py.File(path, "r")
+    except OSError as e:
+        raise CaseError(f"{what} cannot be read: {e}") from None
+
+
 @dataclass
 class Results:
     folder: Path
@@ -39,13 +49,7 @@ def read_results(folder: str | Path) -> Results:
     """A run folder's results (CaseError if it holds no readable results.h5)."""
     folder = Path(folder)
     path = folder / RESULTS
-    if not path.exists():
-        raise CaseError(f"{str(folder)!r} holds no {RESULTS}")
-    try:
-        f = h5py.File(path, "r")
-    except OSError as e:
-        raise CaseError(f"{str(path)!r} cannot be read: {e}") from None
-    with f:
+    with open_h5(path, f"{str(folder)!r} holds no {RESULTS}", f"{str(path)!r}") as f:
         case = validate(json.loads(f["case/resolved"][()]))
         attrs = {k: (v.item() if hasattr(v, "item") else v) for k, v in f.attrs.items()}
         steps = {name: f["steps"][name][:] for name in f["steps"]} if "steps" in f else {}
