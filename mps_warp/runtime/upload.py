@@ -1,4 +1,5 @@
-"""The values a step's kernels take from the host: the paddle's offset and velocity, each body's pose and velocity.
+"""The values a step's kernels take from the host: the step dt and the frame's gravity, the paddle's offset and
+velocity, each body's pose and velocity.
 
 The host computes them before the step (the wavemaker's motion, the bodies' drift: the thin Python layer) and writes
 them into `host`, pinned memory on CUDA; the step's first operation copies them to `device_array`, where the kernels
@@ -33,10 +34,6 @@ class StepValues:
         self.host = wp.zeros(n, dtype=wp.vec3, device="cpu", pinned=self.device.is_cuda)
         self.device_array = wp.zeros(n, dtype=wp.vec3, device=self.device)
         self._view = self.host.numpy()  # the pinned memory itself
-
-    @property
-    def needed(self) -> bool:
-        return self.slots > 0
 
     def set(self, slot: int, value) -> None:
         self._view[slot] = value
