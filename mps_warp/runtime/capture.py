@@ -150,7 +150,7 @@ class StepRunner:
 
     @capture.setter
     def capture(self, enabled: bool) -> None:
-        self.graph.enabled = enabled
+        self.graph.enabled = enabled and graphs_supported(self.graph.device)
         self.graph.invalidate()
 
     def take(self, dt: float, step: int, time: float) -> dict:
