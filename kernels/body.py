@@ -77,3 +77,67 @@ def fluid_force_on_body(index: wp.array(dtype=wp.int32), nb: Neighbourhood, v: w
     force[k] = fp + fv
     total = fp + fv
     torque[k] = wp.vec2(arm[0] * fp[1] - arm[1] * fp[0], arm[0] * total[1] - arm[1] * total[0])
+
+
+@wp.kernel
+def hull_force_on_body(index: wp.array(dtype=wp.int32), nb: Neighbourhood, v: wp.array(dtype=wp.vec3),
+                       p: wp.array(dtype=float), area: wp.array(dtype=wp.vec3), offset: wp.array(dtype=wp.vec4),
+                       arm: wp.array(dtype=wp.vec2), rho: float, gravity: wp.vec3, viscous: Support,
+                       step_values: wp.array(dtype=wp.vec3), slot: int, force: wp.array(dtype=wp.vec3),
+                       torque: wp.array(dtype=wp.vec2)):
+    """The fluid's force on body particle j = index[k] as the pressure integrated over the hull: the outline's
+    pieces next to WALL particle j (scene/bodies.py HullFaces, upright, about the cog) take the pressure P_j + rho
+    g . delta (P_j solved in the PPE, carried hydrostatically over the offset delta from the particle to the face):
+      pressure: f = R (-P_j S - rho Q R^T g),  moment -P_j M - rho (R^T g) . N     (R: the body's rotation)
+    where P_j > 0 (a dry hull particle, P = 0, carries nothing), zero on dummies; plus the viscous reaction as
+    fluid_force_on_body's. This is the force the pressure field the fluid feels through its gradient puts on the
+    hull, whatever the gradient's form; eq. (5)'s pair sum (fluid_force_on_body) is its reaction only with the
+    symmetric gradient. torque[k] = (pressure moment, pressure + viscous moment) about the cog
+    (cog x, cog y, angle) = step_values[slot]."""
+    k = wp.tid()
+    pose = step_values[slot]
+    cog = wp.vec3(pose[0], pose[1], 0.0)
+    c = wp.cos(pose[2])
+    s = wp.sin(pose[2])
+    j = index[k]
+    gx = c * gravity[0] + s * gravity[1]  # gravity in the body's upright frame, R^T g
+    gy = -s * gravity[0] + c * gravity[1]
+    fp = wp.vec3(0.0)
+    tp = float(0.0)
+    pj = p[j]
+    if pj > 0.0:
+        a = area[k]
+        q = offset[k]
+        n = arm[k]
+        fx = -pj * a[0] - rho * (q[0] * gx + q[1] * gy)
+        fy = -pj * a[1] - rho * (q[2] * gx + q[3] * gy)
+        fp = wp.vec3(c * fx - s * fy, s * fx + c * fy, 0.0)
+        tp = -pj * a[2] - rho * (n[0] * gx + n[1] * gy)
+    fv = wp.vec3(0.0)
+    x = nb.x
+    kind = nb.kind
+    xj = x[j]
+    if viscous.coefficient > 0.0:
+        for m in range(nb.count[j]):
+            i = nb.neighbours[m, j]
+            if kind[i] != FLUID:
+                continue
+            fv -= viscous.coefficient * weight(wp.length(xj - x[i]), viscous.re, viscous.weight_kind) * (v[j] - v[i])
+    r = xj - cog
+    force[k] = fp + fv
+    torque[k] = wp.vec2(tp, tp + r[0] * fv[1] - r[1] * fv[0])
+
+
+@wp.kernel
+def hull_dummy_pressure(index: wp.array(dtype=wp.int32), kind: wp.array(dtype=wp.int32),
+                        parent: wp.array(dtype=wp.int32), x: wp.array(dtype=wp.vec3), rho_g: wp.vec3,
+                        p: wp.array(dtype=float)):
+    """A body's dummy particle j = index[k] takes its hull (WALL) particle's pressure carried hydrostatically,
+    P_j = P_parent + rho g . (x_j - x_parent), as the hull's pressure integral carries it to the face
+    (hull_force_on_body): the fluid next to the hull then sees the same pressure field, continued linearly into the
+    body, that the hull's force is taken from."""
+    k = wp.tid()
+    j = index[k]
+    if kind[j] == DUMMY:
+        w = parent[j]
+        p[j] = p[w] + wp.dot(rho_g, x[j] - x[w])

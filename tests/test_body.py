@@ -121,22 +121,109 @@ def _mean_over_last_half(case, device):
     return s, rows, rows[len(rows) // 2:].mean(axis=0)
 
 
-@pytest.mark.slow
-def test_static_heel_restoring_moment(device):
-    """The box held at 10 degrees in still water (l0 = 0.01 m, draft 5 spacings, one radius of 3.1 l0): the fluid's
-    moment about the cog against hydrostatics. Measured on the CPU (docs/bodies.md): moment -3.9 / -1.4 / +2.7 %
-    and buoyancy +2.4 / +1.4 / +5.9 % at 5 / 10 / 15 deg (the former radii 2.1 / 4.0 l0: moment +19 % and +8 % at
-    5 and 15 deg). Tolerance: moment within 8 %, buoyancy within 8 % (twice the largest error over the three
-    angles, and the 15 deg buoyancy)."""
-    case = load_case(HEEL, ["body[0].angle=10"])
-    s, rows, mean = _mean_over_last_half(case, device)
+# The hull integral of a hydrostatic pressure (CPU, 2026-12-18): force error below 1e-5 at every angle, moment
+# error -0.02 / -0.29 / -0.11 / -0.00 / +1.9 % at 1 / 2 / 10 / 15 / 20 deg (at 20 deg the deck's corner is under the
+# water); bounds about twice that.
+HULL_BOUNDS = {0.0: 0.0, 1.0: 0.005, 2.0: 0.006, 10.0: 0.005, 15.0: 0.005, 20.0: 0.04}  # angle: moment, relative
+
+
+@pytest.mark.parametrize("angle", [0.0, 1.0, 2.0, 10.0, 15.0, 20.0])
+@pytest.mark.parametrize("clockwise", [False, True])
+def test_hull_integral_of_hydrostatic_pressure(angle, clockwise):
+    """[[body]].pressure_force = 'hull' (kernels/body.py hull_force_on_body) on the hull particles' pressure set to
+    rho g (h - y), no fluid step: the buoyancy and moment of hydrostatics (mps_warp/analysis/validation.py), the
+    outline given as a polygon either way round (HULL_BOUNDS)."""
+    box = [[0.35, 0.25], [0.65, 0.25], [0.65, 0.35], [0.35, 0.35]]
+    if clockwise:
+        box = box[::-1]
+    case = load_case(HEEL, [f"body[0].angle={angle}", "body[0].shape=polygon", f"body[0].polygon={box}",
+                            "body[0].cog=[0.5,0.3]"])
+    s = Solver(case, "cpu")
     b = s.bodies[0]
-    force, moment = hydrostatic_heel_moment(b.geometry.polygon, b.geometry.cog, b.geometry.angle, 0.3, 1000.0, 9.8)
-    print(f"\nstatic heel 10 deg on {device}: buoyancy {mean[7]:.2f} N/m (hydrostatics {force:.2f}), moment "
-          f"{mean[9]:.3f} N m/m (hydrostatics {moment:.3f})")
-    assert mean[7] == pytest.approx(force, rel=0.08)
-    assert mean[9] == pytest.approx(moment, rel=0.08)
-    assert np.all(rows[:, 2] == rows[0, 2])  # held
+    assert b.pressure_force == "hull"
+    rho, g, level = case.physics.density, 9.8, 0.3
+    p = s.state.p.numpy()
+    index = b.index.numpy()
+    p[index] = np.maximum(rho * g * (level - s.state.x.numpy()[index, 1]), 0.0)
+    s.state.p.assign(p)
+    dt = case.time.dt
+    s.bodies.prepare(0.0, dt)
+    s.upload.upload()
+    s.bodies.forces(dt)
+    force = b.particle_force.numpy().astype(np.float64).sum(axis=0)
+    moment = b.particle_torque.numpy().astype(np.float64).sum(axis=0)[0]
+    exact_force, exact_moment = hydrostatic_heel_moment(b.geometry.polygon, b.geometry.cog, b.geometry.angle, level,
+                                                        rho, g)
+    print(f"\nhull integral {angle:g} deg: force {force[1]:.4f} ({force[1] / exact_force - 1:+.5%}), x {force[0]:+.2e},"
+          f" moment {moment:+.5f} ({(moment / exact_moment - 1) if exact_moment else moment:+.5%})")
+    assert force[1] == pytest.approx(exact_force, rel=1e-4)
+    assert abs(force[0]) < 1e-4 * exact_force
+    if angle == 0.0:
+        assert abs(moment) < 1e-5
+    else:
+        assert moment == pytest.approx(exact_moment, rel=HULL_BOUNDS[angle])
+
+
+def _heel(angle: float, device, overrides=(), start: float = 0.5):
+    """The static heel as shipped at `angle`: the mean buoyancy and moment from `start` to the end (2 s unless an
+    override says otherwise), the moment's std over that interval, and hydrostatics."""
+    case = load_case(HEEL, [f"body[0].angle={angle}", *overrides])
+    s = Solver(case, device)
+    rows = []
+    while s.time < case.time.end - 1e-9:
+        info = s.step()
+        rows.append((info.time, *info.bodies[0]))
+    rows = np.array(rows)
+    held = rows[rows[:, 0] > start + 1e-9]
+    g = s.bodies[0].geometry
+    force, moment = hydrostatic_heel_moment(g.polygon, g.cog, g.angle, 0.3, 1000.0, 9.8)
+    assert np.all(rows[:, 3] == rows[0, 3])  # held
+    return held[:, 8].mean(), held[:, 10].mean(), held[:, 10].std(), force, moment
+
+
+# The static heel as shipped (cases/static_heel.toml: the scheme of cases/rolling_box.toml with the hull's pressure
+# integral; l0 = 0.01 m, draft 5 spacings), CPU, one thread, 2026-12-18 (docs/bodies.md):
+#   1 deg, 2 s from 0.5 s: moment -0.51 % (ppe.tolerance 5e-7 / 2e-6: -0.47 / -0.31 %; the windows 0.5-1.5 s and 1-2 s
+#               of the same run -1.50 / +1.25 %: the tank's sloshing modulates the 1 deg moment by about 0.01 N m/m,
+#               so a short run is not enough here: 0.5-1 s gave -4.0 %, 0.3-0.8 s -3.5 %), std 0.016 N m/m
+#   2 deg, 0.8 s from 0.3 s: -0.12 % (0.5-2 s: +0.28 %, the tolerances +0.31 / +0.33 %; 0.5-1 s +0.72 %), std 0.008
+#   10 deg, 0.8 s from 0.3 s: +0.18 % (0.5-2 s: +0.95 %), std 0.068 (0.5-2 s: 0.081; single-step spikes at the
+#               raised bottom corner)
+#   buoyancy 0.841-0.880 of hydrostatics at 0-20 deg over these windows (the free surface's P = 0 on its particles'
+#   centres, half a spacing below the water's top, takes rho g l0 / 2 off the hull's pressure: 10 % at 5 spacings
+#   of draft)
+# Bounds: the moment within 3 % (the goal; the largest error with the spreads above stays under 2.3 %), the
+# buoyancy within 0.80-0.93 of hydrostatics (the measured band widened by 0.04-0.05 each way), the std below 5 % of
+# the 10 deg moment (0.16 N m/m; measured at most 0.081).
+HEEL_RUNS = {1.0: (2.0, 0.5), 2.0: (0.8, 0.3), 10.0: (0.8, 0.3)}  # angle [deg]: (time.end, start of the mean) [s]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("angle", list(HEEL_RUNS))
+def test_static_heel_restoring_moment(device, angle):
+    """The box held at a small and a moderate heel in still water: the fluid's moment about the cog against
+    hydrostatics (measured errors and the bounds' reasons above)."""
+    end, start = HEEL_RUNS[angle]
+    buoyancy, moment, std, exact_force, exact_moment = _heel(angle, device, [f"time.end={end}"], start)
+    print(f"\nstatic heel {angle:g} deg on {device}: buoyancy {buoyancy:.2f} N/m (hydrostatics {exact_force:.2f}), "
+          f"moment {moment:.4f} N m/m (hydrostatics {exact_moment:.4f}, {(moment / exact_moment - 1) * 100:+.2f} %), "
+          f"std {std:.4f}")
+    assert moment == pytest.approx(exact_moment, rel=0.03)
+    assert 0.80 < buoyancy / exact_force < 0.93
+    _, moment_10 = hydrostatic_heel_moment(np.array([[0.35, 0.25], [0.65, 0.25], [0.65, 0.35], [0.35, 0.35]]),
+                                           (0.5, 0.3), math.radians(10.0), 0.3, 1000.0, 9.8)
+    assert std < 0.05 * abs(moment_10)
+
+
+@pytest.mark.slow
+def test_upright_box_has_no_moment(device):
+    """The upright box held in still water as shipped, 0.6 s from 0.3 s: its moment is zero by symmetry. Measured
+    (CPU): -0.0009 N m/m, std 0.0021 (over 0.5-2 s: +0.0003, 0.0024); the symmetric gradient (5), the case until
+    2026-12-18, wandered from -0.09 to +0.24 N m/m (0.1 s means). Bound: 0.02 N m/m, the goal."""
+    _, moment, std, _, _ = _heel(0.0, device, ["time.end=0.6"], 0.3)
+    print(f"\nupright box on {device}: moment {moment:+.5f} N m/m, std {std:.5f}")
+    assert abs(moment) < 0.02
+    assert std < 0.02
 
 
 @pytest.mark.slow
@@ -148,13 +235,16 @@ def test_upright_neutral_box_stays_put(device):
     l0 = case.spacing
     print(f"\nupright box on {device}: max |angle| {np.degrees(np.abs(rows[:, 2]).max()):.3f} deg, drift "
           f"x {np.abs(rows[:, 0] - 0.5).max() / l0:.3f} l0, y {np.abs(rows[:, 1] - 0.3).max() / l0:.3f} l0")
-    # Particle noise moves it a little: the fluid torque fluctuates by about 0.12 N m/m (std, static heel runs with
-    # one radius) against a restoring stiffness rho g V GM = 18.4 N m/rad/m; measured (CPU) 0.13 deg, 0.058 l0 of
-    # surge (no restoring force) and 0.061 l0 of heave in 0.4 s (the former radii 2.1 / 4.0 l0: 0.97 deg, 0.12 l0,
-    # 0.15 l0). Bounds about 4 x the measurement: 0.5 deg, 0.25 l0, 0.25 l0.
+    # As shipped (the difference scheme, the hull's pressure integral), measured on the CPU: 0.016 deg of roll and
+    # 0.007 l0 of surge in 0.4 s from particle noise (the symmetric gradient, the case until 2026-12-18: 0.009 deg,
+    # 0.008 l0); bounds 0.5 deg and 0.25 l0 as before. Heave is not noise: the hull's pressure is rho g l0 / 2
+    # short of the depth's (the free surface's P = 0 on its particles' centres, docs/bodies.md), the held upright box
+    # carries 128.9 N/m of its 147 N/m, so the free box settles 18.1 / (rho g b) = 0.62 l0 deeper, starting from rest
+    # at the wrong draft: measured at most 0.98 l0 below the start in 0.4 s (the symmetric gradient: 0.075 l0).
+    # Bound 1.5 l0: the swing about that equilibrium, 2 x 0.62 l0 undamped, plus noise.
     assert np.degrees(np.abs(rows[:, 2]).max()) < 0.5
     assert np.abs(rows[:, 0] - 0.5).max() < 0.25 * l0
-    assert np.abs(rows[:, 1] - 0.3).max() < 0.25 * l0
+    assert np.abs(rows[:, 1] - 0.3).max() < 1.5 * l0
 
 
 def test_decay_figures_of_a_damped_sinusoid():
@@ -176,8 +266,10 @@ DECAY = {}
 DECAY_SCHEMES = {"eq5": [],
                  "difference": ["mps.gradient=difference", "mps.gradient_correction=all", "shifting.enabled=true",
                                 "shifting.coefficient=10", "shifting.minimum_speed=0.1", "collision.distance=0.8"]}
-# Damped period [s] and logarithmic decrement: the round-off spreads below, widened by about 5 % and 20 %.
-DECAY_BANDS = {"eq5": ((0.79, 0.87), (1.2, 1.85)), "difference": ((0.85, 0.95), (0.44, 0.72))}
+# Damped period [s] and logarithmic decrement: the round-off spreads below, widened by about 5 % and 20 %; and
+# the largest swing after 1 s over the release.
+DECAY_BANDS = {"eq5": ((0.79, 0.87), (1.2, 1.85)), "difference": ((0.86, 0.965), (0.09, 0.25))}
+DECAY_SWING = {"eq5": 0.5, "difference": 0.9}
 
 
 @pytest.mark.slow
@@ -190,8 +282,11 @@ def test_roll_decay_at_a_coarse_spacing(device, scheme):
     devices: five CPU runs whose only difference is round-off-sized (ppe.tolerance 5e-7 to 2e-6) spread over
     0.828-0.834 s and 1.49-1.54; the bounds (5 %, 20 %) are several times that. With the former two radii
     (2.1 / 4.0 l0) the same five runs spread from 0.91 to 1.19 s: that case was chaotic, and its CUDA half failed on
-    the H100. The difference scheme (CPU, 2026-12-16, ppe.tolerance 5e-7, 7e-7, 1e-6, 2e-6): 0.8925-0.9020 s,
-    0.549-0.596, the swing after 1 s at most 0.36-0.38 of the release; its CUDA half has not yet run on a GPU."""
+    the H100. The difference scheme with the hull's pressure integral (its 'auto' body force since 2026-12-18; CPU,
+    ppe.tolerance 5e-7, 7e-7, 1e-6, 2e-6): 0.9055-0.9190 s, 0.122-0.205, the swing after 1 s at most 0.69-0.78 of
+    the release (with eq. (5)'s pair sum for the body, as until then: 0.8925-0.9020 s, 0.549-0.596, 0.36-0.38: the pair
+    sum put 3.5 times the hull's damping on the body, damping the fluid does not feel, docs/bodies.md); its CUDA half
+    has not yet run on a GPU."""
     from mps_warp.analysis.body_report import decay_figures
 
     case = load_case(os.path.join(CASES, "roll_decay_coarse.toml"), DECAY_SCHEMES[scheme])
@@ -204,7 +299,7 @@ def test_roll_decay_at_a_coarse_spacing(device, scheme):
     d = decay_figures(t, angle)
     print(f"\nroll decay ({scheme}) on {device}: {d.text()}")
     first = abs(angle[0] - d.mean)
-    assert np.all(np.abs(angle[t > 1.0] - d.mean) < 0.5 * first)  # it decays
+    assert np.all(np.abs(angle[t > 1.0] - d.mean) < DECAY_SWING[scheme] * first)  # it decays
     (t_low, t_high), (d_low, d_high) = DECAY_BANDS[scheme]
     assert t_low < d.period < t_high and d_low < d.decrement < d_high
     DECAY[scheme, device] = d

@@ -276,6 +276,13 @@ LIST_SECTIONS["body"] = (
         _k("amplitude", "vector", [0.0, 0.0, 0.0], "Prescribed motion: amplitudes of surge [m], heave [m] and "
            "roll [deg].", "", length=3),
         _k("period", "float", 1.0, "Prescribed motion: its period.", "s", low=0.0, low_open=True),
+        _k("pressure_force", "str", "auto", "How the fluid's pressure force and moment on the body are formed: "
+           "'pair', eq. (5)'s pair sum (P_j + P_i) over each body particle's fluid neighbours (the reaction of the "
+           "symmetric gradient, pair by pair); 'hull', the pressure integrated over the hull's outline, each "
+           "outline piece at the pressure of its nearest hull (WALL) particle carried hydrostatically to the face, "
+           "and the body's dummies at their hull particle's pressure carried hydrostatically too (the pressure the "
+           "fluid feels through any gradient form); 'auto': 'pair' with mps.gradient = 'symmetric', 'hull' "
+           "otherwise (docs/bodies.md, static heel).", choices=("auto", "pair", "hull")),
         _k("window", "float", 1.0, "Snapshots: the particles within this many body sizes of the centre are "
            "written to results.h5 bodies/<name>/frames at every output frame (for the report's pictures); 0: "
            "none.", "", low=0.0),

@@ -30,10 +30,19 @@ from .schemes import support
 DOFS = ("surge", "heave", "roll")
 
 
+def pressure_force_form(choice: str, gradient: str) -> str:
+    """[[body]].pressure_force resolved: 'pair' (eq. (5)'s pair sum) or 'hull' (the hull's pressure integral);
+    'auto' is 'pair' with the symmetric gradient, whose reaction it is pair by pair, and 'hull' otherwise."""
+    if choice == "auto":
+        return "pair" if gradient == "symmetric" else "hull"
+    return choice
+
+
 class RigidBody:
     """One body's rigid motion on the host and its particles on the device (the thin Python layer)."""
 
-    def __init__(self, geometry: BodyGeometry, index: np.ndarray, gravity, device):
+    def __init__(self, geometry: BodyGeometry, index: np.ndarray, gravity, device, gradient: str = "symmetric"):
+        """gradient: the fluid's pressure-gradient form (mps.gradient), for pressure_force = 'auto'."""
         spec = geometry.spec
         self.name = geometry.name
         self.geometry = geometry
@@ -59,6 +68,11 @@ class RigidBody:
         rest = np.zeros((len(index), 3), dtype=np.float32)
         rest[:, :2] = geometry.rest
         self.rest = wp.array(rest, dtype=wp.vec3, device=device)
+        faces = geometry.faces
+        self.face_area = wp.array(faces.area.astype(np.float32), dtype=wp.vec3, device=device)
+        self.face_offset = wp.array(faces.offset.astype(np.float32), dtype=wp.vec4, device=device)
+        self.face_arm = wp.array(faces.arm.astype(np.float32), dtype=wp.vec2, device=device)
+        self.pressure_force = pressure_force_form(spec.pressure_force, gradient)
         self.particle_force = wp.zeros(len(index), dtype=wp.vec3, device=device)
         self.particle_torque = wp.zeros(len(index), dtype=wp.vec2, device=device)
 
@@ -134,8 +148,11 @@ class FloatingBodies(StateOwner):
         self.upload = upload
         self.weight_kind = weight_kind
         self.device = device
-        self.items = [RigidBody(g, idx, case.physics.gravity, device)
+        self.items = [RigidBody(g, idx, case.physics.gravity, device, case.mps.gradient)
                       for g, idx in zip(particles.bodies, particles.body_index)]
+        self.density = float(case.physics.density)
+        self.hull_dummies = True  # a 'hull' body's dummies: its hull's pressure carried hydrostatically
+        self.gravity = lambda dt: wp.vec3(*case.physics.gravity, 0.0)  # the frame's; the solver sets its own
         self.slots = [upload.reserve(2) for _ in self.items]
         self.dummy_pressure = int(case.walls.dummy_pressure in ("wall", "hydrostatic"))
         volume = case.spacing ** case.physics.dimensions
@@ -196,10 +213,21 @@ class FloatingBodies(StateOwner):
         s = self.state
         nb = self.nlist.view(s.x, s.kind)
         for b, slot in zip(self.items, self.slots):
-            wp.launch(bk.fluid_force_on_body, dim=b.count, device=self.device,
-                      inputs=[b.index, nb, s.v, s.p, self.pressure_support, self.viscous_support, self.dummy_pressure,
-                              self.upload.device_array, slot],
-                      outputs=[b.particle_force, b.particle_torque])
+            if b.pressure_force == "hull":
+                g = self.gravity(dt)
+                if self.dummy_pressure and self.hull_dummies:
+                    wp.launch(bk.hull_dummy_pressure, dim=b.count, device=self.device,
+                              inputs=[b.index, s.kind, s.parent, s.x,
+                                      wp.vec3(self.density * g[0], self.density * g[1], 0.0)], outputs=[s.p])
+                wp.launch(bk.hull_force_on_body, dim=b.count, device=self.device,
+                          inputs=[b.index, nb, s.v, s.p, b.face_area, b.face_offset, b.face_arm, self.density,
+                                  g, self.viscous_support, self.upload.device_array, slot],
+                          outputs=[b.particle_force, b.particle_torque])
+            else:
+                wp.launch(bk.fluid_force_on_body, dim=b.count, device=self.device,
+                          inputs=[b.index, nb, s.v, s.p, self.pressure_support, self.viscous_support,
+                                  self.dummy_pressure, self.upload.device_array, slot],
+                          outputs=[b.particle_force, b.particle_torque])
 
     def finish(self, dt: float, values: dict, gravity, where: str, step: int, time: float) -> tuple:
         """At the end of a step: sum each body's particle forces (float64, on the host, deterministic), kick its free

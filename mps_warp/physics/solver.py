@@ -134,6 +134,7 @@ class Solver:
                                        *self._multigrid_bounds())
         self.work = StageArrays(self.particles, self.device)
         self.frame = TankFrame(case)
+        self.bodies.gravity = lambda dt: self.frame.gravity(self.clock.time + 0.5 * dt)  # as the predictor's
         self.reordering = Reordering(self.particles.count, self.particles.lower, self.particles.upper,
                                      self.nlist.radius, self.device)
         self.owners: dict[str, StateOwner] = {"particles": self.state, "clock": self.clock, "neighbours": self.nlist,

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.ndimage import distance_transform_cdt
+from scipy.spatial import cKDTree
 
 from ..errors import CaseError
 from ..kernels.codes import DUMMY, WALL
@@ -61,10 +62,59 @@ class BodyGeometry:
     area: float  # m^2
     spec: object = field(repr=False, default=None)
     shift: np.ndarray = field(default_factory=lambda: np.zeros(2))  # how far the box moved onto the lattice [m]
+    faces: "HullFaces | None" = field(repr=False, default=None)  # the hull's outline shared among its WALL particles
 
     def covered_polygon(self) -> np.ndarray:
         """The outline at the initial angle."""
         return self.cog + rotate(self.polygon - self.cog, self.angle)
+
+
+@dataclass
+class HullFaces:
+    """The body's outline shared among its WALL particles, for the hull's pressure integral (kernels/body.py
+    `hull_force_on_body`), upright and relative to the cog: the outline is sampled (`SAMPLES_PER_SPACING` points a
+    spacing) and each piece given to the nearest WALL particle j, which then carries, over its pieces of length ds,
+    outward normal n, arm r (from the cog) and offset delta = r - rest_j from the particle,
+      area[j] = (sum n ds, sum (r x n) ds)                               (vector area, its moment)
+      offset[j] = sum n delta^T ds (row-major 2 x 2), arm[j] = sum delta (r x n) ds.
+    With the pressure at a piece taken as P_j + rho g . delta (the particle's pressure carried hydrostatically over
+    the half spacing to the face), the force on the upright body is -P_j sum n ds - rho (sum n delta^T ds) g and its
+    moment -P_j sum (r x n) ds - rho g . sum delta (r x n) ds (g in the body's frame). Zero for dummies."""
+
+    area: np.ndarray  # (n, 3): S_x, S_y, M
+    offset: np.ndarray  # (n, 4): Q_xx, Q_xy, Q_yx, Q_yy
+    arm: np.ndarray  # (n, 2)
+
+
+SAMPLES_PER_SPACING = 16
+
+
+def hull_faces(rest: np.ndarray, kind: np.ndarray, polygon: np.ndarray, cog: np.ndarray, l0: float) -> HullFaces:
+    """HullFaces of a body: rest (n, 2) positions relative to the cog, upright; polygon: the upright outline [m]."""
+    poly = np.asarray(polygon, dtype=float) - np.asarray(cog, dtype=float)
+    twice_area = float(np.sum(poly[:, 0] * np.roll(poly[:, 1], -1) - np.roll(poly[:, 0], -1) * poly[:, 1]))
+    sign = 1.0 if twice_area > 0 else -1.0  # anticlockwise: the outward normal of an edge e is (e_y, -e_x)
+    walls = np.flatnonzero(kind == WALL)
+    tree = cKDTree(rest[walls])
+    n = len(rest)
+    area, offset, arm = np.zeros((n, 3)), np.zeros((n, 2, 2)), np.zeros((n, 2))
+    for k in range(len(poly)):
+        a, b = poly[k], poly[(k + 1) % len(poly)]
+        edge = b - a
+        length = float(np.hypot(*edge))
+        if length == 0.0:
+            continue
+        m = max(1, int(math.ceil(length / l0 * SAMPLES_PER_SPACING)))
+        points = a + ((np.arange(m) + 0.5) / m)[:, None] * edge
+        ds = length / m
+        normal = sign * np.array([edge[1], -edge[0]]) / length
+        owner = walls[tree.query(points)[1]]
+        delta = points - rest[owner]
+        moment = (points[:, 0] * normal[1] - points[:, 1] * normal[0]) * ds
+        np.add.at(area, owner, np.concatenate([np.tile(normal * ds, (m, 1)), moment[:, None]], axis=1))
+        np.add.at(offset, owner, normal[None, :, None] * delta[:, None, :] * ds)
+        np.add.at(arm, owner, delta * moment[:, None])
+    return HullFaces(area, offset.reshape(n, 4), arm)
 
 
 def build_body(spec, index: int, l0: float, dummy_layers: int, fluid_density: float, from_lattice,
@@ -114,5 +164,6 @@ def build_body(spec, index: int, l0: float, dummy_layers: int, fluid_density: fl
     ratio = mass / (fluid_density * area)
     if not 0.0 < ratio < 100:
         raise CaseError(f"{where}: mass / (fluid density x area) = {ratio:.3g} is out of range (0, 100)")
+    faces = hull_faces(rest, kind, poly, cog, l0)
     return BodyGeometry(body_name(spec, index), x, kind, rest, poly, cog, angle, float(mass), float(inertia),
-                        area, spec, shift)
+                        area, spec, shift, faces)
