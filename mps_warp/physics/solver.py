@@ -128,7 +128,7 @@ class Solver:
         self.clock_slot = self.upload.reserve(2)  # (dt, 0, 0) and the frame's gravity at the step's middle
         self.walls = MovingWalls(case, self.particles, self.state, self.upload, self.device)
         self.bodies = FloatingBodies(case, self.particles, self.state, self.nlist, self.lattice, self.upload,
-                                     self.weight_kind, self.device)
+                                     self.weight_kind, self.device, gravity_slot=self.clock_slot + 1)
         self.gauges = Gauges(case, self.particles, self.state, self.lattice, self.device)
         self.upload.allocate()
         self.pressure = PressureSolver(case, self.lattice, self.particles.count, self.device, self.weight_kind,
