@@ -69,6 +69,9 @@ def main(argv=None):
     }
     if mg is not None:
         pieces["preconditioner (V-cycle, apply)"] = lambda: mg.apply(cg.r, cg.z)
+        mg.apply(cg.r, cg.z)  # records the cycle's launches: each is timed on its own below
+        for k, cmd in enumerate(mg._commands):
+            pieces[f"  V-cycle launch {k}: {cmd.kernel.key} ({cmd.bounds.size:,} threads)"] = cmd.launch
     # one iteration as the solve runs it (the loop's body), on copies of the loop state put back after
     saved = [wp.clone(a) for a in (cg.r, cg.z, cg.p, cg.ap, pr.x, cg.dots, cg.flags)]
 

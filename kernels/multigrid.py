@@ -153,7 +153,7 @@ class LevelKernels(NamedTuple):
     galerkin_cells: wp.Kernel
 
 
-def level_kernels(S: int) -> LevelKernels:
+def level_kernels(S: int, skip_zeros: bool = False, setup: "LevelKernels | None" = None) -> LevelKernels:
     """The V-cycle and setup kernels of cell levels of stencil half-width S (a compile-time constant).
 
     The stencil loops unroll and every load is unconditional: neighbour indices are clamped into the grid, where
@@ -161,9 +161,15 @@ def level_kernels(S: int) -> LevelKernels:
     empty cell's row is the identity (centre 1, omega / diag = omega), so the sums need no branch on it either.
     A thread's loads can then all be in flight at once (loops to a run-time half-width that skip zero coefficients
     were latency-bound by one load round trip per stencil entry: bench/NOTES.md). Only exact zeros are added.
+
+    skip_zeros (the CPU's variant: one thread runs every cell in turn, so work not done is time saved): the V-cycle
+    skips the terms of zero stencil coefficients and the residuals of empty children, which add exact zeros, so
+    both variants give the same values (up to the sign of a zero). An empty cell's row is then one term, not
+    (2 S + 1)^2. setup: the variant's setup kernels (galerkin_*) are the plain variant's, given here.
     """
 
     W = (2 * S + 1) ** 2
+    tag = "_skip" if skip_zeros else ""
 
     # The cell functions address a level inside flat buffers: its stencil rows from `so` (W entries a row), its
     # cells' other arrays from `o` (mps_warp/multigrid.py keeps every cell level in one set of buffers, so that
@@ -178,10 +184,15 @@ def level_kernels(S: int) -> LevelKernels:
             base = o + wp.clamp(fi + dx, 0, nx - 1) * ny
             for dy in range(wp.static(-S), wp.static(S + 1)):
                 g = base + wp.clamp(fj + dy, 0, ny - 1)
-                acc -= r.dtype(stencil[so + f * W + stencil_index(dx, dy, S)]) * wd[g] * r[g]
+                a = r.dtype(stencil[so + f * W + stencil_index(dx, dy, S)])
+                if wp.static(skip_zeros):
+                    if a != r.dtype(0.0):
+                        acc -= a * wd[g] * r[g]
+                else:
+                    acc -= a * wd[g] * r[g]
         return acc
 
-    residual_of_jacobi = wp.func(_named(residual_of_jacobi, f"residual_of_jacobi_s{S}"))
+    residual_of_jacobi = wp.func(_named(residual_of_jacobi, f"residual_of_jacobi_s{S}{tag}"))
 
     def down_cell(c: int, stencil: wp.array(dtype=Any), so: int, active: wp.array(dtype=wp.int32),
                   wd: wp.array(dtype=Any), r: wp.array(dtype=Any), o: int, nxf: int, nyf: int, omega: Any, ny: int):
@@ -194,12 +205,16 @@ def level_kernels(S: int) -> LevelKernels:
                 fi = 2 * ci + u
                 fj = 2 * cj + v
                 f = wp.min(fi, nxf - 1) * nyf + wp.min(fj, nyf - 1)
-                residual = residual_of_jacobi(stencil, so, wd, r, o, nxf, nyf, f, omega)
                 keep = int(fi < nxf) * int(fj < nyf) * active[o + f]
-                acc += wp.where(keep == 1, residual, r.dtype(0.0))
+                if wp.static(skip_zeros):
+                    if keep == 1:
+                        acc += residual_of_jacobi(stencil, so, wd, r, o, nxf, nyf, f, omega)
+                else:
+                    residual = residual_of_jacobi(stencil, so, wd, r, o, nxf, nyf, f, omega)
+                    acc += wp.where(keep == 1, residual, r.dtype(0.0))
         return acc
 
-    down_cell = wp.func(_named(down_cell, f"down_cell_s{S}"))
+    down_cell = wp.func(_named(down_cell, f"down_cell_s{S}{tag}"))
 
     def smoothed_cell(g: int, active: wp.array(dtype=wp.int32), r: wp.array(dtype=Any), wd: wp.array(dtype=Any),
                       o: int, nyf: int, e: wp.array(dtype=Any), oe: int, ny: int, scale: Any):
@@ -209,7 +224,7 @@ def level_kernels(S: int) -> LevelKernels:
         zg += wp.where(active[o + g] == 1, scale, r.dtype(0.0)) * e[oe + (gi / 2) * ny + (g - gi * nyf) / 2]
         return zg
 
-    smoothed_cell = wp.func(_named(smoothed_cell, f"smoothed_cell_s{S}"))
+    smoothed_cell = wp.func(_named(smoothed_cell, f"smoothed_cell_s{S}{tag}"))
 
     def up_cell(f: int, stencil: wp.array(dtype=Any), so: int, active: wp.array(dtype=wp.int32),
                 wd: wp.array(dtype=Any), r: wp.array(dtype=Any), o: int, nxf: int, nyf: int, e: wp.array(dtype=Any),
@@ -223,10 +238,14 @@ def level_kernels(S: int) -> LevelKernels:
             for dy in range(wp.static(-S), wp.static(S + 1)):
                 g = base + wp.clamp(fj + dy, 0, nyf - 1)
                 a = r.dtype(stencil[so + f * W + stencil_index(dx, dy, S)])
-                acc -= a * smoothed_cell(g, active, r, wd, o, nyf, e, oe, ny, scale)
+                if wp.static(skip_zeros):
+                    if a != r.dtype(0.0):
+                        acc -= a * smoothed_cell(g, active, r, wd, o, nyf, e, oe, ny, scale)
+                else:
+                    acc -= a * smoothed_cell(g, active, r, wd, o, nyf, e, oe, ny, scale)
         return smoothed_cell(f, active, r, wd, o, nyf, e, oe, ny, scale) + wd[o + f] * acc
 
-    up_cell = wp.func(_named(up_cell, f"up_cell_s{S}"))
+    up_cell = wp.func(_named(up_cell, f"up_cell_s{S}{tag}"))
 
     def down_cells(stencil: wp.array(dtype=Any), active: wp.array(dtype=wp.int32), wd: wp.array(dtype=Any), nxf: int,
                    nyf: int, omega: Any, r: wp.array(dtype=Any), ny: int, rc: wp.array(dtype=Any)):
@@ -372,23 +391,30 @@ def level_kernels(S: int) -> LevelKernels:
             stencil[c, centre] = stencil.dtype(1.0)
             wd[c] = omega
 
-    return LevelKernels(*(wp.kernel(_named(f, f"{f.__name__}_s{S}"))
-                          for f in (down_cells, up_cells, tail_cycle, galerkin_particles, galerkin_cells)))
+    cycle = [wp.kernel(_named(f, f"{f.__name__}_s{S}{tag}")) for f in (down_cells, up_cells, tail_cycle)]
+    if setup is not None:
+        return LevelKernels(*cycle, setup.galerkin_particles, setup.galerkin_cells)
+    return LevelKernels(*cycle, *(wp.kernel(_named(f, f"{f.__name__}_s{S}")) for f in (galerkin_particles,
+                                                                                       galerkin_cells)))
 
 
-_LEVEL_KERNELS: dict[int, LevelKernels] = {}
+_LEVEL_KERNELS: dict[tuple[int, bool], LevelKernels] = {}
 
 
-def level_kernels_for(s: int) -> LevelKernels:
-    """The kernels of half-width s, built once (s = 1 and 2, the shipped levels, at import: a half-width built
-    later adds kernels to this module, which Warp then compiles again)."""
-    if s not in _LEVEL_KERNELS:
-        _LEVEL_KERNELS[s] = level_kernels(s)
-    return _LEVEL_KERNELS[s]
+def level_kernels_for(s: int, skip_zeros: bool = False) -> LevelKernels:
+    """The kernels of half-width s (and the V-cycle's variant, `level_kernels`), built once (s = 1 and 2, the
+    shipped levels, at import: a half-width built later adds kernels to this module, which Warp then compiles
+    again)."""
+    key = (s, skip_zeros)
+    if key not in _LEVEL_KERNELS:
+        setup = level_kernels_for(s) if skip_zeros else None
+        _LEVEL_KERNELS[key] = level_kernels(s, skip_zeros, setup)
+    return _LEVEL_KERNELS[key]
 
 
 for _s in (1, 2):
-    level_kernels_for(_s)
+    for _skip in (False, True):
+        level_kernels_for(_s, _skip)
 
 
 # -- the coarsest level: an exact solve through a dense inverse (setup once per step, a dense matvec per cycle) --

@@ -188,6 +188,38 @@ def test_vcycle_matches_its_formula(device, text):
     assert error < 1e-11, error
 
 
+COLUMN = """
+[particles]
+spacing = 0.01
+[time]
+end = 0.01
+dt = 0.001
+velocity_scale = 1.0
+[tank]
+width = 0.4
+height = 0.3
+[[fluid]]
+x = [0.0, 0.1]
+y = [0.0, 0.2]
+"""
+
+
+@pytest.mark.parametrize("tail_cells", [0, 1024], ids=["level_by_level", "tail"])
+def test_vcycle_that_skips_zeros_gives_the_same_values(device, tail_cells):
+    """The CPU's V-cycle variant (kernels/multigrid.py level_kernels, skip_zeros: zero stencil terms and empty
+    children left out) against the plain one on the same device, on a water column in a tank mostly empty (most
+    cells empty, their rows one term): bit for bit (only exact zeros are skipped)."""
+    s = assembled(COLUMN, device)
+    plain, skipping = multigrid_for(s, tail_cells=tail_cells), multigrid_for(s, tail_cells=tail_cells)
+    plain.skip_zeros, skipping.skip_zeros = False, True
+    active = plain.levels[0].active.numpy()
+    assert active.mean() < 0.5  # most of level 1 is empty
+    r = np.random.default_rng(5).normal(size=s.state.count)
+    a, b = apply(plain, r, device), apply(skipping, r, device)
+    assert np.abs(a).max() > 0
+    np.testing.assert_array_equal(a, b)
+
+
 def test_small_levels_in_one_launch_match_one_launch_per_level(device, monkeypatch):
     """The V-cycle's tail (the levels of at most TAIL_CELLS cells in one block, kernels/multigrid.py `tail_cycle`)
     against the same cycle launched level by level: the same functions in the same order, so bit for bit on the

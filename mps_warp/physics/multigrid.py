@@ -17,7 +17,10 @@ lambda_max <= 2) and B is positive semi-definite. CG needs exactly that: a fixed
 
 Launch policy: a cell level's down and up passes are one launch each, one thread per cell; the small levels (at
 most TAIL_CELLS cells, below) run together in one launch of one block, the coarsest solve included; the cycle's
-launches are recorded once and replayed. All cell levels live in one set of buffers for that.
+launches are recorded once and replayed. All cell levels live in one set of buffers for that. On the CPU the
+V-cycle's kernels are the variant that skips exact zeros (`skip_zeros`: zero stencil terms, empty cells'
+residuals), where one thread runs the cells in turn; on CUDA every load is unconditional. The same values either
+way (tests/test_multigrid.py).
 
 Kept coarse operators (`rebuild_every` = k > 1, the case key `ppe.multigrid_every`): the cell levels' Galerkin
 stencils, their smoothers and the coarsest inverse are built again only every k setups (and after `invalidate`);
@@ -99,6 +102,7 @@ class Multigrid:
         self.count = count
         self.dtype = dtype
         self.device = wp.get_device(device)
+        self.skip_zeros = not self.device.is_cuda  # the launch policy's V-cycle variant (kernels/multigrid.py)
         self.lower = np.asarray(lower, dtype=float)
         self.upper = np.asarray(upper, dtype=float)
         self.h = float(cell * spacing)
@@ -249,19 +253,19 @@ class Multigrid:
         last = len(levels) - 1
         tail = last if self.tail is None else self.tail  # the levels from `tail` down: one launch (or the coarsest)
         for fine, coarse in zip(levels[:tail], levels[1 : tail + 1]):
-            down_cells = mk.level_kernels_for(fine.s).down_cells
+            down_cells = mk.level_kernels_for(fine.s, self.skip_zeros).down_cells
             launch(down_cells, coarse.cells, [fine.flat, fine.active, fine.wd, fine.nx, fine.ny, w, fine.r,
                                               coarse.ny, coarse.r])
         if self.tail is None:
             C = levels[-1]
             launch(mk.coarsest_apply, C.cells, [self.inverse, C.r, C.z])
         else:
-            out.append(wp.launch_tiled(mk.level_kernels_for(1).tail_cycle, dim=[1], block_dim=TAIL_BLOCK, device=d,
+            out.append(wp.launch_tiled(mk.level_kernels_for(1, self.skip_zeros).tail_cycle, dim=[1], block_dim=TAIL_BLOCK, device=d,
                                        record_cmd=True,
                                        inputs=[self.cell_stencil, self.cell_active, self.cell_wd, self.cell_r,
                                                self.cell_z, self.tail_meta, tail, last, self.inverse, w, c]))
         for fine, coarse in reversed(list(zip(levels[:tail], levels[1 : tail + 1]))):
-            up_cells = mk.level_kernels_for(fine.s).up_cells
+            up_cells = mk.level_kernels_for(fine.s, self.skip_zeros).up_cells
             launch(up_cells, fine.cells, [fine.flat, fine.active, fine.wd, fine.nx, fine.ny, coarse.z, coarse.ny,
                                           c, fine.r, fine.z])
         launch(mk.prolong_particles, n, [self.cell_of, L1.z, c, z])
