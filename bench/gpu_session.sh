@@ -57,7 +57,7 @@ for what in "$@"; do
     dask)    timeout 300 python3 -m mps_warp sweep bench/dask_gpu_sweep.toml --device cuda --dask --out /tmp/dask_sweep \
                --no-progress 2>&1 | grep -v Warning | tail -20 | tee -a "$OUT/dask.txt"; cat /tmp/dask_sweep/sweep.csv \
                >> "$OUT/dask.txt" ;;
-    golden) timeout 400 python3 bench/golden_diff.py --device cuda --write /tmp/golden_cuda 2>&1 | grep -v Warning \
+    golden) timeout ${GOLDEN_LIMIT:-400} python3 bench/golden_diff.py --device cuda --write /tmp/golden_cuda 2>&1 | grep -v Warning \
                | tee "$OUT/golden_diff.txt"; tar -czf "$OUT/golden_cuda.tgz" -C /tmp golden_cuda ;;
     probe) for pc in multigrid jacobi; do
              timeout 150 python3 bench/bench_step.py --device cuda --case cases/wave_tank.toml --steps 30 --warmup 5 \
