@@ -15,7 +15,10 @@ from mps_warp.physics.solver import Solver
 
 from support import SMALL, Jacobi
 
-DEEP = """
+
+def water_in_tank(width: float, height: float, water_x: float, water_y: float) -> str:
+    """A case: water [0, water_x] x [0, water_y] in a tank width x height, l0 = 0.01 m."""
+    return f"""
 [particles]
 spacing = 0.01
 [time]
@@ -23,12 +26,15 @@ end = 0.01
 dt = 0.001
 velocity_scale = 1.0
 [tank]
-width = 0.12
-height = 0.9
+width = {width}
+height = {height}
 [[fluid]]
-x = [0.0, 0.12]
-y = [0.0, 0.8]
+x = [0.0, {water_x}]
+y = [0.0, {water_y}]
 """
+
+
+DEEP = water_in_tank(0.12, 0.9, 0.12, 0.8)
 
 
 def assembled(text, device):
@@ -188,20 +194,7 @@ def test_vcycle_matches_its_formula(device, text):
     assert error < 1e-11, error
 
 
-COLUMN = """
-[particles]
-spacing = 0.01
-[time]
-end = 0.01
-dt = 0.001
-velocity_scale = 1.0
-[tank]
-width = 0.4
-height = 0.3
-[[fluid]]
-x = [0.0, 0.1]
-y = [0.0, 0.2]
-"""
+COLUMN = water_in_tank(0.4, 0.3, 0.1, 0.2)  # a water column in a tank mostly empty
 
 
 @pytest.mark.parametrize("tail_cells", [0, 1024], ids=["level_by_level", "tail"])
