@@ -217,3 +217,14 @@ def test_a_dask_worker_that_dies_loses_only_its_member_in_flight(tmp_path, solo)
     assert main(["run", f"{CASES}/dam_break.toml", "--out", str(solo_long), "--no-progress", "--set", "time.end=0.06",
                  "--set", "output.vtk=false", "--set", "physics.viscosity=1.0e-6"]) == 0
     assert_same_results(out / rows[0]["folder"], solo_long)
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in (Path(CASES) / "sweeps").glob("*.toml")))
+def test_shipped_sweep_files_validate(name):
+    """Every sweep file in cases/sweeps/ loads and every member passes the solver's checks (mps_warp/sweep.py
+    validate_members), the members the paper-resolution ones included."""
+    from mps_warp.sweep import load_sweep, validate_members
+
+    sweep = load_sweep(Path(CASES) / "sweeps" / name)
+    validate_members(sweep, log=lambda *a: None)
+    assert len(sweep.members) >= 3
