@@ -1,8 +1,9 @@
 """`mps-warp report SWEEP_DIR`: a sweep's table printed, and for a sweep over wave periods with a floating body
 the roll response: roll amplitude per unit wave slope (first harmonic over k H/2) against the period, with the
 roll-decay natural period marked and linear potential-flow theory beside it (a CSV of period_s and
-rao_per_wave_slope, and rao_per_wave_slope_damped where the extra damping of a decay test is added; the sweep
-file's [report] names it: validation/data/roll_rao_bem.csv is the Jung box's, from Capytaine).
+rao_per_wave_slope; the sweep file's [report] names it: validation/data/roll_rao_bem.csv is the Jung box's, from
+Capytaine) and theory with the damping of the decay test's logarithmic decrement ([report] decrement) added, rebuilt
+from the table's coefficients, or else the table's own rao_per_wave_slope_damped.
 
 The comparison states the MPS curve against theory at every member's period, off resonance (periods more than
 15 % from theory's natural period) and at the peak, where potential theory lacks the viscous damping that the decay
@@ -67,6 +68,18 @@ def theory_with_decrement(table: dict, decrement: float, g: float = 9.8) -> np.n
     return rao / k
 
 
+def _choose_damped(theory: dict, decrement) -> None:
+    """theory["rao_damped"] and ["damped_decrement"]: theory with the sweep's [report] decrement added as a linear
+    damping where the table has the coefficients for it, else the table's own damped column (and its decrement),
+    else none."""
+    own = theory_with_decrement(theory, float(decrement)) if decrement else None
+    if own is not None:
+        theory["rao_damped"], theory["damped_decrement"] = own, float(decrement)
+    elif "rao_per_wave_slope_damped" in theory:
+        theory["rao_damped"] = theory["rao_per_wave_slope_damped"]
+        theory["damped_decrement"] = theory["meta"].get("log_decrement", math.nan)
+
+
 def natural_period(period: np.ndarray, rao: np.ndarray) -> float:
     """The period of the curve's peak, refined by a parabola through the three points about it."""
     k = int(np.argmax(rao))
@@ -101,6 +114,7 @@ def sweep_report(folder: str | Path, png: str | Path | None = None, log=print) -
         if not theory_path.is_absolute():
             theory_path = Path(manifest["path"]).parent / theory_path
         theory = read_theory(theory_path)
+        _choose_damped(theory, report.get("decrement"))
     for body in bodies:
         done = [r for r in rows if r["status"] == "complete" and np.isfinite(float(r.get(f"{body}.roll_per_slope",
                                                                                             math.nan)))]
@@ -116,27 +130,25 @@ def sweep_report(folder: str | Path, png: str | Path | None = None, log=print) -
         lines = [f"    T = {t:.3f} s: {r:.3f}" for t, r in zip(period, rao)]
         if theory is not None:
             th = np.interp(period, theory["period_s"], theory["rao_per_wave_slope"])
-            damped = (np.interp(period, theory["period_s"], theory["rao_per_wave_slope_damped"])
-                      if "rao_per_wave_slope_damped" in theory else None)
+            curve = theory.get("rao_damped")
+            damped = np.interp(period, theory["period_s"], curve) if curve is not None else None
             tn = natural_period(theory["period_s"], theory["rao_per_wave_slope"])
             figures.update(theory=th, theory_damped=damped, theory_natural_period=tn)
-            if report.get("decrement"):
-                own = theory_with_decrement(theory, float(report["decrement"]))
-                if own is not None:
-                    theory["rao_with_decrement"] = own
-                    figures["peak_ratio_own_decrement"] = float(rao.max() / own.max())
-                    log(f"    theory with this sweep's decay decrement {report['decrement']:g}: peak "
-                        f"{own.max():.3f} at {theory['period_s'][int(np.argmax(own))]:.3f} s; the sweep's peak is "
-                        f"{figures['peak_ratio_own_decrement']:.2f} x it")
+            if curve is not None:
+                log(f"    theory with the damping of decrement {theory['damped_decrement']:g}: peak {curve.max():.3f} "
+                    f"at {theory['period_s'][int(np.argmax(curve))]:.3f} s; the sweep's peak is "
+                    f"{rao.max() / curve.max():.2f} x it")
             lines = [f"    T = {t:.3f} s: {r:.3f}; potential theory {a:.3f} ({100 * (r / a - 1):+.0f} %)"
-                     + (f", with the decay's damping {d:.3f} ({100 * (r / d - 1):+.0f} %)" if damped is not None
+                     + (f", with the damping {d:.3f} ({100 * (r / d - 1):+.0f} %)" if damped is not None
                         else "") for t, r, a, d in zip(period, rao, th, damped if damped is not None else th)]
             off = np.abs(period / tn - 1) > OFF_RESONANCE
             if off.any():
                 figures["off_resonance_error"] = float(np.mean(rao[off] / th[off] - 1))
             figures["peak_ratio"] = float(rao.max() / theory["rao_per_wave_slope"].max())
-            if damped is not None:
-                figures["peak_ratio_damped"] = float(rao.max() / theory["rao_per_wave_slope_damped"].max())
+            if curve is not None:
+                figures["peak_ratio_damped"] = float(rao.max() / curve.max())
+                if theory["damped_decrement"] == report.get("decrement"):
+                    figures["peak_ratio_own_decrement"] = figures["peak_ratio_damped"]
         for line in lines:
             log(line)
         if theory is not None:
@@ -144,7 +156,7 @@ def sweep_report(folder: str | Path, png: str | Path | None = None, log=print) -
                 f"at {figures['peak_period']:.3f} s; off resonance (|T/T_n - 1| > {OFF_RESONANCE:g}) the MPS RAO "
                 f"is {100 * figures.get('off_resonance_error', math.nan):+.1f} % of theory's on average; at the "
                 f"peak {figures['peak_ratio']:.2f} x theory's peak"
-                + (f" ({figures['peak_ratio_damped']:.2f} x with the decay's damping)" if damped is not None else ""))
+                + (f" ({figures['peak_ratio_damped']:.2f} x with the damping)" if damped is not None else ""))
         out["bodies"][body] = figures
     if not out["bodies"]:
         log("  no member has the roll figures (runs too short for a steady window?): no RAO plot")
@@ -172,12 +184,9 @@ def _plot(path: Path, bodies: dict, theory, report: dict) -> None:
     fig, ax = plt.subplots(figsize=(7, 4.2))
     if theory is not None:
         ax.plot(theory["period_s"], theory["rao_per_wave_slope"], "-", color="0.3", label="potential flow (BEM)")
-        if "rao_per_wave_slope_damped" in theory:
-            ax.plot(theory["period_s"], theory["rao_per_wave_slope_damped"], "--", color="0.5",
-                    label="potential flow + damping of decrement 0.32")
-        if "rao_with_decrement" in theory:
-            ax.plot(theory["period_s"], theory["rao_with_decrement"], ":", color="0.2",
-                    label=f"potential flow + damping of decrement {report['decrement']:g}")
+        if "rao_damped" in theory:
+            ax.plot(theory["period_s"], theory["rao_damped"], "--", color="0.5",
+                    label=f"potential flow + damping of decrement {theory['damped_decrement']:g}")
     for body, f in bodies.items():
         ax.plot(f["period"], f["rao"], "o-", label=f"MPS, {body}")
     tn = report.get("natural_period")
