@@ -85,6 +85,10 @@ def run_one(angle: float, scheme: str, end: float, hold: float | None, extra: li
     hull_force = wp.zeros(b.count, dtype=wp.vec3, device=s.device)
     hull_torque = wp.zeros(b.count, dtype=wp.vec2, device=s.device)
     no_viscosity = support(1.0, 0, 0.0)
+    faces = b.geometry.faces  # the hull's outline pieces, whatever the body's own force form
+    face_area = wp.array(faces.area.astype(np.float32), dtype=wp.vec3, device=s.device)
+    face_offset = wp.array(faces.offset.astype(np.float32), dtype=wp.vec4, device=s.device)
+    face_arm = wp.array(faces.arm.astype(np.float32), dtype=wp.vec2, device=s.device)
     slot = s.bodies.slots[0]
     walls = b.geometry.kind == WALL
     p_series = []
@@ -100,8 +104,8 @@ def run_one(angle: float, scheme: str, end: float, hold: float | None, extra: li
         pb = s.state.p.numpy()[b.index.numpy()].astype(np.float64)
         # the hull's pressure integral of the same pressures (exact after the step: it reads only the hull's P)
         wp.launch(bk.hull_force_on_body, dim=b.count, device=s.device,
-                  inputs=[b.index, s.nlist.view(s.state.x, s.state.kind), s.state.v, s.state.p, b.face_area,
-                          b.face_offset, b.face_arm, case.physics.density, no_viscosity,
+                  inputs=[b.index, s.nlist.view(s.state.x, s.state.kind), s.state.v, s.state.p, face_area,
+                          face_offset, face_arm, case.physics.density, no_viscosity,
                           s.upload.device_array, slot, s.bodies.gravity_slot],
                   outputs=[hull_force, hull_torque])
         fh = hull_force.numpy().astype(np.float64).sum(axis=0)

@@ -46,10 +46,10 @@ def fluid_force_on_body(index: wp.array(dtype=wp.int32), nb: Neighbourhood, v: w
       pressure: + V0 D/n0 (P_j + P_i) (x_j - x_i) W / |x_j - x_i|^2    (pressure: re_gradient, coefficient V0 D/n0)
       viscous:  - rho V0 nu 2D/(n0 lambda) (v_j - v_i) W               (viscous: re_laplacian, its coefficient; 0 if
                                                                         inviscid)
-    With the symmetric gradient (5) the fluid feels exactly the opposite. The other gradient forms do not
-    conserve momentum pair by pair (they drop the uniform part of P), so the body force is always taken from
-    eq. (5): measured on a half-immersed box, the reaction of the symmetric-relative form carried a fifth of
-    the buoyancy, eq. (5) 90 % of it at 5 particles of draft (docs/bodies.md).
+    With the symmetric gradient (5) the fluid feels exactly the opposite ([[body]].pressure_force = 'pair'). The
+    other gradient forms do not conserve momentum pair by pair (they drop the uniform part of P), so neither their
+    reaction nor this sum is the force the fluid feels; with them the body takes the hull's pressure integral
+    (`hull_force_on_body`, docs/bodies.md).
     force[k] is their sum; torque[k] = ((x_j - cog) x f_pressure, (x_j - cog) x f_total) about the body's cog,
     (cog x, cog y) = step_values[slot]."""
     k = wp.tid()

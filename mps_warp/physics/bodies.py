@@ -68,11 +68,12 @@ class RigidBody:
         rest = np.zeros((len(index), 3), dtype=np.float32)
         rest[:, :2] = geometry.rest
         self.rest = wp.array(rest, dtype=wp.vec3, device=device)
-        faces = geometry.faces
-        self.face_area = wp.array(faces.area.astype(np.float32), dtype=wp.vec3, device=device)
-        self.face_offset = wp.array(faces.offset.astype(np.float32), dtype=wp.vec4, device=device)
-        self.face_arm = wp.array(faces.arm.astype(np.float32), dtype=wp.vec2, device=device)
         self.pressure_force = pressure_force_form(spec.pressure_force, gradient)
+        if self.pressure_force == "hull":  # the hull's outline pieces, by body particle (kernels/body.py)
+            faces = geometry.faces
+            self.face_area = wp.array(faces.area.astype(np.float32), dtype=wp.vec3, device=device)
+            self.face_offset = wp.array(faces.offset.astype(np.float32), dtype=wp.vec4, device=device)
+            self.face_arm = wp.array(faces.arm.astype(np.float32), dtype=wp.vec2, device=device)
         self.particle_force = wp.zeros(len(index), dtype=wp.vec3, device=device)
         self.particle_torque = wp.zeros(len(index), dtype=wp.vec2, device=device)
 

@@ -260,8 +260,8 @@ class Multigrid:
             C = levels[-1]
             launch(mk.coarsest_apply, C.cells, [self.inverse, C.r, C.z])
         else:
-            out.append(wp.launch_tiled(mk.level_kernels_for(1, self.skip_zeros).tail_cycle, dim=[1], block_dim=TAIL_BLOCK, device=d,
-                                       record_cmd=True,
+            tail_cycle = mk.level_kernels_for(1, self.skip_zeros).tail_cycle
+            out.append(wp.launch_tiled(tail_cycle, dim=[1], block_dim=TAIL_BLOCK, device=d, record_cmd=True,
                                        inputs=[self.cell_stencil, self.cell_active, self.cell_wd, self.cell_r,
                                                self.cell_z, self.tail_meta, tail, last, self.inverse, w, c]))
         for fine, coarse in reversed(list(zip(levels[:tail], levels[1 : tail + 1]))):
