@@ -82,6 +82,17 @@ def analyse_gauge(t, eta, x, wave, window, name="gauge", linear=None) -> GaugeRe
         2 * abs(a_sim), spectral_period(ts, es, wave.omega), height_linear, phase_linear)
 
 
+def arrived_period(t, eta, wave, start: float) -> float:
+    """The mean zero-up-crossing period from `start` (the fully ramped wave's arrival) to the end of the record, the
+    beach's reflection included (it has the paddle's frequency); NaN with fewer than two whole waves."""
+    sel = (t >= start) & np.isfinite(eta)
+    if sel.sum() < 10:
+        return math.nan
+    ts = t[sel]
+    up = zero_upcrossings(ts, smooth(ts, eta[sel] - np.mean(eta[sel]), wave.period / 20))
+    return float(np.mean(np.diff(up))) if len(up) > 2 else math.nan
+
+
 def fitted_wavenumber(reports: list[GaugeReport], wave, lag: str = "phase_lag") -> float | None:
     """The simulated wave's wavenumber [1/m] from the first-harmonic phases of three or more gauges: the phase of
     the simulation is k x + lag(x), so k_sim = k + d lag / dx, fitted by least squares after unwrapping the lags in
@@ -96,24 +107,90 @@ def fitted_wavenumber(reports: list[GaugeReport], wave, lag: str = "phase_lag") 
     return float(wave.k + slope)
 
 
+def reflection_point(case, wave) -> float:
+    """Where the beach returns the wave, for the report's windows: the x at which the depth over the slope falls to
+    half a wavelength (a linear wave feels the bottom from there on), held between the toe and the still-water
+    shoreline; the toe for a wave longer than twice the depth. Infinite without a beach."""
+    beach = case.beach
+    if not beach.enabled:
+        return math.inf
+    shoreline = beach.toe + wave.depth / beach.slope
+    return float(min(shoreline, beach.toe + max(0.0, wave.depth - 0.5 * wave.length) / beach.slope))
+
+
 def steady_window(case, wave, x: float, t_end: float) -> tuple[float, float]:
+    """The fully ramped incident wave at x, before the beach's first reflection comes back: from t_ramp + x / c_g +
+    T to (2 x_r - x) / c_g (reflection_point), or the run's end."""
     t0 = wave.ramp_periods * wave.period + x / wave.group_velocity + wave.period
-    t1 = t_end
-    if case.beach.enabled:
-        t1 = min(t1, (2 * case.beach.toe - x) / wave.group_velocity)
+    t1 = min(t_end, (2 * reflection_point(case, wave) - x) / wave.group_velocity)
     return t0, t1
+
+
+def standing_window(case, wave, xs, t_end: float) -> tuple[float, float]:
+    """Where the incident and the reflected wave are both fully ramped at every gauge in xs: from t_ramp + T + (2 x_r
+    - min xs) / c_g to the run's end (the re-reflection from the paddle is taken as absorbed)."""
+    t0 = (wave.ramp_periods + 1) * wave.period + (2 * reflection_point(case, wave) - min(xs)) / wave.group_velocity
+    return t0, t_end
+
+
+@dataclass
+class Separation:
+    """Incident and reflected first harmonics from several gauges (least squares, Mansard & Funke 1980)."""
+    incident_height: float  # 2 |a_I| [m]
+    reflected_height: float  # 2 |a_R| [m]
+    reflection: float  # |a_R| / |a_I|
+    condition: float  # the fit's condition number (large: gauges about half a wavelength apart)
+    residual: float  # RMS of the gauges' harmonics not explained by the two waves, over |a_I|
+    window: tuple[float, float]
+    gauges: int
+    k: float  # the wavenumber the fit used [1/m]
+
+
+def separate(t, etas, xs, wave, window, k: float | None = None, fit_k: bool = False) -> Separation:
+    """The first harmonic A(x) = a_I e^{ikx} + a_R e^{-ikx} fitted to the gauges' harmonics at the wave's frequency
+    over the window (eta = Re[A e^{-i w t}]). k is linear theory's unless given; with fit_k (three or more gauges)
+    it is the one, within 30 % of theory's, that leaves the least residual, so that a simulated wave of another
+    length is still separated. Two gauges give the exact two-gauge solution of Goda & Suzuki (1976); more give the
+    least-squares one of Mansard & Funke (1980)."""
+    sel = (t >= window[0]) & (t <= window[1])
+    xs = np.asarray(xs, dtype=float)
+    A = np.array([harmonic(t[sel], np.asarray(e)[sel], wave.omega) for e in etas])
+
+    def fit(kk):
+        M = np.stack([np.exp(1j * kk * xs), np.exp(-1j * kk * xs)], axis=1)
+        a = np.linalg.lstsq(M, A, rcond=None)[0]
+        return M, a, float(np.sqrt(np.mean(np.abs(M @ a - A) ** 2)))
+
+    k = wave.k if k is None else k
+    if fit_k and len(xs) >= 3:
+        from scipy.optimize import minimize_scalar
+
+        grid = np.linspace(0.7 * k, 1.3 * k, 121)
+        k0 = grid[int(np.argmin([fit(kk)[2] for kk in grid]))]
+        step = grid[1] - grid[0]
+        k = float(minimize_scalar(lambda kk: fit(kk)[2], bounds=(k0 - step, k0 + step), method="bounded").x)
+    M, (a_incident, a_reflected), rms = fit(k)
+    return Separation(2 * abs(a_incident), 2 * abs(a_reflected), float(abs(a_reflected) / abs(a_incident)),
+                      float(np.linalg.cond(M)), rms / abs(a_incident), (float(window[0]), float(window[1])),
+                      len(xs), float(k))
 
 
 def reflection(t, eta1, eta2, x1, x2, wave, window) -> float:
     """Two-gauge reflection coefficient (Goda & Suzuki 1976) at the wave's frequency."""
-    sel = (t >= window[0]) & (t <= window[1])
-    A1 = harmonic(t[sel], eta1[sel], wave.omega)
-    A2 = harmonic(t[sel], eta2[sel], wave.omega)
-    k = wave.k
-    M = np.array([[np.exp(1j * k * x1), np.exp(-1j * k * x1)], [np.exp(1j * k * x2), np.exp(-1j * k * x2)]])
-    # eta = Re[(aI e^{ikx} + aR e^{-ikx}) e^{-iwt}]: the harmonic A at x is aI e^{ikx} + aR e^{-ikx}
-    a_incident, a_reflected = np.linalg.solve(M, np.array([A1, A2]))
-    return float(abs(a_reflected) / abs(a_incident))
+    return separate(t, [eta1, eta2], [x1, x2], wave, window).reflection
+
+
+def separate_gauges(case, wave, t, gauges) -> Separation | None:
+    """The run's gauges separated into incident and reflected waves over standing_window (the wavenumber fitted
+    with three or more gauges), or None where the run ends less than two periods after it opens (or there are
+    fewer than two gauges)."""
+    if len(gauges) < 2 or t is None:
+        return None
+    xs = [x for x, _ in gauges.values()]
+    window = standing_window(case, wave, xs, t[-1])
+    if window[1] - window[0] < 2 * wave.period:
+        return None
+    return separate(t, [eta for _, eta in gauges.values()], xs, wave, window, fit_k=True)
 
 
 def load_run(folder: Path):
@@ -143,8 +220,11 @@ def report(folder: str | Path, png: str | Path | None = None, log=print) -> list
     for name, (x, eta) in order:
         window = steady_window(case, wave, x, t[-1])
         if window[1] - window[0] < wave.period:
+            period = arrived_period(t, eta, wave, window[0])
             log(f"  {name} (x = {x:g} m): its steady window {window[0]:.2f}-{window[1]:.2f} s is shorter than a "
-                "period (the run ends, or the beach's reflection arrives, too soon): not analysed")
+                "period (the run ends, or the beach's reflection arrives, too soon): height not analysed"
+                + (f"; period from {window[0]:.2f} s to the end (the reflection keeps it) {period:.4f} s "
+                   f"({100 * (period / wave.period - 1):+.2f} %)" if np.isfinite(period) else ""))
             continue
         r = analyse_gauge(t, eta, x, wave, window, name, linear[name])
         reports.append(r)
@@ -160,11 +240,17 @@ def report(folder: str | Path, png: str | Path | None = None, log=print) -> list
             log(f"  the same against the complete linear solution (ramp and near field): "
                 f"k = {k_linear:.3f} 1/m ({100 * (k_linear / wave.k - 1):+.1f} %)")
     if len(gauges) >= 2:
-        (n1, (x1, e1)), (n2, (x2, e2)) = sorted(gauges.items(), key=lambda item: item[1][0])[:2]
-        start = (2 * case.beach.toe - x1) / wave.group_velocity + wave.period if case.beach.enabled else 0.0
-        if t[-1] - start > 2 * wave.period:
-            kr = reflection(t, e1, e2, x1, x2, wave, (start, t[-1]))
-            log(f"  reflection coefficient from {n1} and {n2} (t > {start:.2f} s): {kr:.3f}")
+        sep = separate_gauges(case, wave, t, gauges)
+        if sep is None:
+            window = standing_window(case, wave, [x for x, _ in gauges.values()], t[-1])
+            log(f"  incident and reflected waves: the run ends before both are steady at every gauge (from "
+                f"{window[0]:.2f} s, two periods needed): not separated")
+        else:
+            log(f"  incident and reflected waves from {sep.gauges} gauges (least squares, "
+                f"{sep.window[0]:.2f}-{sep.window[1]:.2f} s, condition {sep.condition:.1f}, residual "
+                f"{sep.residual:.3f}, k = {sep.k:.3f} 1/m, {100 * (sep.k / wave.k - 1):+.1f} % of theory's): "
+                f"incident H1 = {1000 * sep.incident_height:.2f} mm ({100 * (sep.incident_height / wave.height - 1):+.1f}"
+                f" % of theory's), reflection coefficient {sep.reflection:.3f}")
     png = Path(png) if png else folder / "gauges.png"
     _plot(png, t, gauges, linear, reports)
     log(f"  plot: {png}")
