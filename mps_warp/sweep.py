@@ -42,7 +42,7 @@ SECTIONS = {
     "run": {"parallel": int, "checkpoint_every": int, "device": str, "dask": bool, "scheduler": str,
             "workers": int},
     "report": {"natural_period": float, "natural_period_source": str, "decrement": float, "theory": str,
-               "theory_source": str},
+               "theory_source": str, "gauges_from": float, "gauges_to": float},
 }
 MODES = ("product", "zip")
 DEFAULT_CHECKPOINT_EVERY = 500

@@ -1,11 +1,13 @@
-"""The gauge analysis against exact signals: heights, periods, phase, RMS error and the two-gauge reflection."""
+"""The gauge analysis against exact signals: heights, periods, phase, RMS error, the two-gauge reflection and the
+incident and reflected waves from many gauges."""
 
 import math
 
 import numpy as np
 import pytest
 
-from mps_warp.analysis.report import analyse_gauge, fitted_wavenumber, reflection, zero_upcrossings
+from mps_warp.analysis.report import (analyse_gauge, arrived_period, fitted_wavenumber, reflection, reflection_point,
+                                      separate, zero_upcrossings)
 from mps_warp.physics.waves import PistonWave
 
 WAVE = PistonWave(height=0.029, period=0.8, depth=0.9, ramp_periods=2.0)
@@ -67,6 +69,44 @@ def test_two_gauge_reflection():
         return 0.01 * np.cos(k * x - w * t) + kr * 0.01 * np.cos(-k * x - w * t + 0.7)
     x1, x2 = 1.0, 1.0 + WAVE.length / 4
     assert reflection(t, eta(x1), eta(x2), x1, x2, WAVE, (2.0, 19.0)) == pytest.approx(kr, rel=1e-6)
+
+
+def test_many_gauges_separate_incident_and_reflected_waves_of_another_length():
+    """Seven gauges 0.25 m apart under an incident wave of 14 mm amplitude and a reflected one of 0.23 of it, both
+    with a wavenumber 12 % under theory's and 1 mm of noise: with the wavenumber fitted the fit returns the heights
+    within 1 % and the reflection within 0.01; with theory's wavenumber the incident height is 6 % low and the
+    residual large (the test of the fit's use)."""
+    rng = np.random.default_rng(3)
+    t = np.arange(0, 20, 2e-3)
+    k, w = 0.88 * WAVE.k, WAVE.omega
+    xs = 1.0 + 0.25 * np.arange(7)
+    etas = [0.014 * np.cos(k * x - w * t + 0.4) + 0.23 * 0.014 * np.cos(-k * x - w * t + 1.9)
+            + 0.001 * rng.standard_normal(t.size) for x in xs]
+    fit = separate(t, etas, xs, WAVE, (2.0, 19.0), fit_k=True)
+    assert fit.k == pytest.approx(k, rel=2e-3)
+    assert fit.incident_height == pytest.approx(0.028, rel=0.01)
+    assert fit.reflection == pytest.approx(0.23, abs=0.01)
+    assert fit.residual < 0.02 and fit.gauges == 7
+    fixed = separate(t, etas, xs, WAVE, (2.0, 19.0))
+    assert fixed.residual > 10 * fit.residual
+    assert fixed.incident_height < 0.97 * 0.028
+
+
+def test_reflection_point_and_the_period_after_arrival():
+    """The reflection point: where the slope's depth is half a wavelength, between the toe and the shoreline; the
+    period over a record that a reflection of the same frequency joins is the paddle's within the phase the joining
+    wave shifts (0.28 rad over 13 waves: 0.34 %)."""
+    from types import SimpleNamespace
+
+    case = SimpleNamespace(beach=SimpleNamespace(enabled=True, toe=3.0, slope=0.4))
+    assert reflection_point(case, WAVE) == pytest.approx(3.0 + (0.9 - WAVE.length / 2) / 0.4)
+    long = PistonWave(height=0.029, period=1.4, depth=0.9)
+    assert long.length > 1.8 and reflection_point(case, long) == 3.0
+    assert reflection_point(SimpleNamespace(beach=SimpleNamespace(enabled=False)), WAVE) == math.inf
+    t = np.arange(0, 12, 1e-3)
+    eta = 0.0145 * np.sin(WAVE.omega * t) + 0.004 * np.sin(WAVE.omega * t + 2.0) * (t > 6.0)
+    assert arrived_period(t, eta, WAVE, 1.0) == pytest.approx(0.8, rel=5e-3)
+    assert arrived_period(t, 0.0145 * np.sin(WAVE.omega * t), WAVE, 1.0) == pytest.approx(0.8, rel=1e-4)
 
 
 def test_wavenumber_from_the_gauges_phases():

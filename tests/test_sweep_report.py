@@ -54,3 +54,52 @@ def test_a_period_sweeps_report_against_theory(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "T = 0.800 s" in text and "(+20 %)" in text
     assert (tmp_path / "roll_rao.png").stat().st_size > 10_000
+
+
+def test_a_wave_period_sweeps_report_against_linear_theory(tmp_path, monkeypatch, capsys):
+    """Two members of the coarse tank with its seven gauges, exact linear waves written by hand: at 0.8 s the
+    incident wave alone, 2 % low (before the reflection: every gauge's window); at 1.4 s the incident wave 4 % low
+    and a reflected one of 0.3 of it from the start of the record (the separation's window). The report states the
+    heights, the incident wave and the reflection, and the verdict against issue 24's goals (3 %: not met)."""
+    from mps_warp.analysis import wave_sweep
+    from mps_warp import load_case, override
+    from mps_warp.io.results import Results
+    from mps_warp.physics.wavemaker import regular_wave
+
+    base = load_case(os.path.join(REPO, "cases", "wave_tank_coarse.toml"))
+    specs = {0: (0.8, 0.98, 0.0, 10.0), 1: (1.4, 0.96, 0.3, 10.0)}
+    fake = {}
+    for k, (period, gain, kr, end) in specs.items():
+        case = override(base, {"wavemaker.period": period, "time.end": end})
+        wave = regular_wave(case)
+        t = np.arange(0.0, end, 2e-3)
+        gauges = {}
+        for g in case.gauge:
+            eta = gain * wave.elevation(g.x, t) + kr * gain * 0.5 * wave.height * np.cos(-wave.k * g.x - wave.omega * t)
+            gauges[g.name] = (g.x, eta)
+        fake[f"members/{k:03d}"] = Results(tmp_path, case, "complete", "", {}, {}, t, gauges)
+    monkeypatch.setattr(wave_sweep, "read_results", lambda folder: fake[f"{folder.parent.name}/{folder.name}"])
+    text = ('[sweep]\nname = "w"\nbase = "x.toml"\n[vary]\n"wavemaker.period" = [0.8, 1.4]\n'
+            '[report]\ngauges_from = 1.0\ngauges_to = 2.5\n')
+    members = [{"index": k, "values": {"wavemaker.period": specs[k][0]}, "folder": f"{k:03d}", "overrides": [],
+                "end_time": 10.0} for k in specs]
+    (tmp_path / "sweep.json").write_text(json.dumps({"name": "w", "path": str(tmp_path / "s.toml"), "text": text,
+                                                     "members": members, "options": {}}))
+    rows = {k: {"index": k, "folder": f"members/{k:03d}", "wavemaker.period": specs[k][0], "status": "complete",
+                "message": "", "wall_time_s": 1.0, "x1.00.H1": 0.0} for k in specs}
+    write_table(tmp_path, ["wavemaker.period"], rows)
+    out = sweep_report(tmp_path)
+    short, long = out["members"]
+    assert len(short["gauges"]) == 7
+    for g in short["gauges"][:-1]:  # 1-2.25 m have a window before the reflection at 0.8 s
+        assert g["H1_over_H"] == pytest.approx(0.98, rel=2e-3) and g["T_over_T"] == pytest.approx(1.0, abs=2e-3)
+    assert short["incident"] is None  # 10 s is too short for the reflected wave at 0.8 s
+    assert all(not np.isfinite(g["H1_over_H"]) for g in long["gauges"][-3:])  # at 1.4 s the reflection is early
+    assert long["incident"].incident_height / long["height"] == pytest.approx(0.96, rel=2e-3)
+    assert long["incident"].reflection == pytest.approx(0.3, abs=2e-3)
+    assert out["worst_height_error"] == pytest.approx(0.04, abs=0.005)
+    said = capsys.readouterr().out
+    assert "goal 3 %: NOT met" in said and "reflection 0.300" in said
+    rows = (tmp_path / "wave_periods.csv").read_text().splitlines()
+    assert rows[0].startswith("period_s,height_m,gauge") and len(rows) == 1 + 7 + 7 + 1
+    assert (tmp_path / "wave_periods.png").stat().st_size > 10_000

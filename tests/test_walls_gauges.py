@@ -102,7 +102,7 @@ def test_wave_tank_case_runs_its_pipeline(tmp_path):
         assert f.attrs["status"] == "complete"
         assert "walls" in f.attrs["stages"] and "gauges" in f.attrs["stages"]
         t = f["gauges/time"][:]
-        assert len(t) == 30 and set(f["gauges"]) == {"time", "x1.00", "x1.25"}
+        assert len(t) == 30 and set(f["gauges"]) == {"time"} | {f"x{x:.2f}" for x in np.arange(1.0, 2.51, 0.25)}
         assert np.all(np.abs(f["gauges/x1.00"][:]) < 0.5 * 0.02)  # still water at 1 m so early
         from mps_warp.physics.waves import PistonWave
         wave = PistonWave(0.029, 0.8, 0.9, 9.81, 1.0)  # the case ramps over one period

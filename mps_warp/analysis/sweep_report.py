@@ -1,9 +1,10 @@
-"""`mps-warp report SWEEP_DIR`: a sweep's table printed, and for a sweep over wave periods with a floating body
-the roll response: roll amplitude per unit wave slope (first harmonic over k H/2) against the period, with the
-roll-decay natural period marked and linear potential-flow theory beside it (a CSV of period_s and
-rao_per_wave_slope; the sweep file's [report] names it: validation/data/roll_rao_bem.csv is the Jung box's, from
-Capytaine) and theory with the damping of the decay test's logarithmic decrement ([report] decrement) added, rebuilt
-from the table's coefficients, or else the table's own rao_per_wave_slope_damped.
+"""`mps-warp report SWEEP_DIR`: a sweep's table printed; for a sweep over wave periods in a wave tank without a
+body the waves against linear theory (analysis/wave_sweep.py); with a floating body the roll response: roll
+amplitude per unit wave slope (first harmonic over k H/2) against the period, with the roll-decay natural period
+marked and linear potential-flow theory beside it (a CSV of period_s and rao_per_wave_slope; the sweep file's
+[report] names it: validation/data/roll_rao_bem.csv is the Jung box's, from Capytaine) and theory with the damping
+of the decay test's logarithmic decrement ([report] decrement) added, rebuilt from the table's coefficients, or
+else the table's own rao_per_wave_slope_damped.
 
 The comparison states the MPS curve against theory at every member's period, off resonance (periods more than
 15 % from theory's natural period) and at the peak, where potential theory lacks the viscous damping that the decay
@@ -104,6 +105,10 @@ def sweep_report(folder: str | Path, png: str | Path | None = None, log=print) -
         log(f"  {int(r['index']):3d} " + ", ".join(f"{k} = {r.get(k)}" for k in keys) + f": {r['status']}"
             + (f" ({r['message'][:120]})" if r["status"] != "complete" else f", {r['wall_time_s']:.1f} s"))
     bodies = sorted({k.split(".")[0] for r in rows for k in r if k.endswith(".roll_per_slope")})
+    if PERIOD_KEY in keys and not bodies and any(k.endswith(".H1") for r in rows for k in r):
+        from .wave_sweep import wave_sweep_report
+
+        return {"rows": rows, **wave_sweep_report(folder, manifest, rows, _report_section(manifest), png, log)}
     if PERIOD_KEY not in keys or not bodies:
         return {"rows": rows}
     report = _report_section(manifest)
