@@ -91,15 +91,20 @@ def test_a_wave_period_sweeps_report_against_linear_theory(tmp_path, monkeypatch
     out = sweep_report(tmp_path)
     short, long = out["members"]
     assert len(short["gauges"]) == 7
+    for g in short["gauges"]:
+        assert g["incident_over_H"] == pytest.approx(0.98, rel=2e-3) and g["T_over_T"] == pytest.approx(1.0, abs=2e-3)
     for g in short["gauges"][:-1]:  # 1-2.25 m have a window before the reflection at 0.8 s
-        assert g["H1_over_H"] == pytest.approx(0.98, rel=2e-3) and g["T_over_T"] == pytest.approx(1.0, abs=2e-3)
-    assert short["incident"] is None  # 10 s is too short for the reflected wave at 0.8 s
+        assert g["H1_over_H"] == pytest.approx(0.98, rel=2e-3)
+    assert short["incident"].incident_height / short["height"] == pytest.approx(0.98, rel=2e-3)
+    assert short["reflection"] is None  # 10 s is too short for a steady reflected wave at 0.8 s
     assert all(not np.isfinite(g["H1_over_H"]) for g in long["gauges"][-3:])  # at 1.4 s the reflection is early
+    for g in long["gauges"]:  # the local separation takes the reflection out
+        assert g["incident_over_H"] == pytest.approx(0.96, rel=2e-3)
     assert long["incident"].incident_height / long["height"] == pytest.approx(0.96, rel=2e-3)
-    assert long["incident"].reflection == pytest.approx(0.3, abs=2e-3)
-    assert out["worst_height_error"] == pytest.approx(0.04, abs=0.005)
+    assert long["reflection"].reflection == pytest.approx(0.3, abs=2e-3)
+    assert out["worst_height_error"] == pytest.approx(0.04, abs=0.002)
     said = capsys.readouterr().out
     assert "goal 3 %: NOT met" in said and "reflection 0.300" in said
     rows = (tmp_path / "wave_periods.csv").read_text().splitlines()
-    assert rows[0].startswith("period_s,height_m,gauge") and len(rows) == 1 + 7 + 7 + 1
+    assert rows[0].startswith("period_s,height_m,gauge") and len(rows) == 1 + 2 * (7 + 1)
     assert (tmp_path / "wave_periods.png").stat().st_size > 10_000

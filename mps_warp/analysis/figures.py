@@ -23,10 +23,10 @@ UNITS = {"wave_period": "s", "wave_height": "m", "wave_number": "1/m", "steps": 
 def headline(r: Results) -> dict[str, float]:
     """Flat {name: value}: `steps`, `simulated_time`, `cg_iterations` (mean a step); with a regular wave its
     `wave_period`, `wave_height`, `wave_number`, per gauge `<gauge>.H1` (first-harmonic height over its steady
-    window), `<gauge>.H1_over_H` and `<gauge>.T_over_T` (up-crossing period over theory's: in the steady window, or
-    without one from the wave's arrival on), and with two or more gauges the incident wave's `incident_H1`,
-    `incident_H1_over_H`, the beach's `reflection` coefficient and the fit's `separation_residual`
-    (report.separate); per body, in a regular wave `<body>.roll_amplitude`, `.roll_first_harmonic` [deg],
+    window), `<gauge>.H1_over_H` and `<gauge>.T_over_T` (up-crossing period over theory's, from the wave's arrival on),
+    and with two or more gauges the incident wave's `incident_H1`, `incident_H1_over_H` and the fit's
+    `separation_residual` (once the incident wave is steady at every gauge), and the beach's `reflection`
+    coefficient (once the reflected wave is steady too; report.separate_gauges); per body, in a regular wave `<body>.roll_amplitude`, `.roll_first_harmonic` [deg],
     `.roll_per_slope` and `.moment_amplitude`, else `<body>.damped_period` and `.log_decrement`. A figure the
     run is too short for is NaN."""
     out: dict[str, float] = {}
@@ -43,18 +43,19 @@ def headline(r: Results) -> dict[str, float]:
             window = steady_window(case, wave, x, t[-1]) if t is not None and len(t) else (0.0, 0.0)
             h1 = period = math.nan
             if window[1] - window[0] >= wave.period:
-                g = analyse_gauge(t, eta, x, wave, window, name)
-                h1, period = g.harmonic_height, g.period
-            elif t is not None and len(t):
+                h1 = analyse_gauge(t, eta, x, wave, window, name).harmonic_height
+            if t is not None and len(t):
                 period = arrived_period(t, eta, wave, window[0])
             out[f"{name}.H1"] = h1
             out[f"{name}.H1_over_H"] = h1 / wave.height
             out[f"{name}.T_over_T"] = period / wave.period
-        sep = separate_gauges(case, wave, t, r.gauges) if t is not None and len(t) else None
+        has = t is not None and len(t)
+        sep = separate_gauges(case, wave, t, r.gauges, steady_reflection=False) if has else None
+        ref = separate_gauges(case, wave, t, r.gauges, steady_reflection=True) if has else None
         out["incident_H1"] = sep.incident_height if sep else math.nan
         out["incident_H1_over_H"] = sep.incident_height / wave.height if sep else math.nan
-        out["reflection"] = sep.reflection if sep else math.nan
         out["separation_residual"] = sep.residual if sep else math.nan
+        out["reflection"] = ref.reflection if ref else math.nan
     for name, b in r.bodies.items():
         t = b["time"]
         if wave is not None:

@@ -180,17 +180,36 @@ def reflection(t, eta1, eta2, x1, x2, wave, window) -> float:
     return separate(t, [eta1, eta2], [x1, x2], wave, window).reflection
 
 
-def separate_gauges(case, wave, t, gauges) -> Separation | None:
-    """The run's gauges separated into incident and reflected waves over standing_window (the wavenumber fitted
-    with three or more gauges), or None where the run ends less than two periods after it opens (or there are
-    fewer than two gauges)."""
+def arrival_window(case, wave, xs, t_end: float) -> tuple[float, float]:
+    """From the fully ramped incident wave's arrival at the farthest gauge in xs to the run's end: the incident wave
+    is steady at every gauge, the beach's reflection joins it where it returns."""
+    return max(steady_window(case, wave, x, t_end)[0] for x in xs), t_end
+
+
+def separate_gauges(case, wave, t, gauges, steady_reflection: bool = True) -> Separation | None:
+    """The run's gauges separated into incident and reflected waves (the wavenumber fitted with three or more
+    gauges): over standing_window, where the reflected wave is steady too (the reflection coefficient), or with
+    steady_reflection=False over arrival_window (the incident wave's height, from earlier on). None where the window
+    is shorter than two periods, or with fewer than two gauges."""
     if len(gauges) < 2 or t is None:
         return None
     xs = [x for x, _ in gauges.values()]
-    window = standing_window(case, wave, xs, t[-1])
+    window = (standing_window if steady_reflection else arrival_window)(case, wave, xs, t[-1])
     if window[1] - window[0] < 2 * wave.period:
         return None
     return separate(t, [eta for _, eta in gauges.values()], xs, wave, window, fit_k=True)
+
+
+def local_incident(t, gauges, wave, window, k: float) -> dict[str, float]:
+    """Each gauge's incident first-harmonic height [m]: the wave separated from that gauge and its two nearest
+    neighbours (the three at an end of the row) at the wavenumber k, over the window. Needs three gauges."""
+    order = sorted(gauges.items(), key=lambda item: item[1][0])
+    out = {}
+    for j, (name, _) in enumerate(order):
+        lo = min(max(j - 1, 0), len(order) - 3)
+        trio = order[lo:lo + 3]
+        out[name] = separate(t, [e for _, (_, e) in trio], [x for _, (x, _) in trio], wave, window, k=k).incident_height
+    return out
 
 
 def load_run(folder: Path):
@@ -240,17 +259,21 @@ def report(folder: str | Path, png: str | Path | None = None, log=print) -> list
             log(f"  the same against the complete linear solution (ramp and near field): "
                 f"k = {k_linear:.3f} 1/m ({100 * (k_linear / wave.k - 1):+.1f} %)")
     if len(gauges) >= 2:
-        sep = separate_gauges(case, wave, t, gauges)
-        if sep is None:
-            window = standing_window(case, wave, [x for x, _ in gauges.values()], t[-1])
-            log(f"  incident and reflected waves: the run ends before both are steady at every gauge (from "
-                f"{window[0]:.2f} s, two periods needed): not separated")
-        else:
-            log(f"  incident and reflected waves from {sep.gauges} gauges (least squares, "
+        for steady in (False, True):
+            sep = separate_gauges(case, wave, t, gauges, steady_reflection=steady)
+            what = ("the reflected wave steady too" if steady else "the incident wave steady at every gauge")
+            if sep is None:
+                log(f"  incident and reflected waves, {what}: the run ends too soon (two periods needed)")
+                continue
+            log(f"  incident and reflected waves from {sep.gauges} gauges, {what} (least squares, "
                 f"{sep.window[0]:.2f}-{sep.window[1]:.2f} s, condition {sep.condition:.1f}, residual "
                 f"{sep.residual:.3f}, k = {sep.k:.3f} 1/m, {100 * (sep.k / wave.k - 1):+.1f} % of theory's): "
                 f"incident H1 = {1000 * sep.incident_height:.2f} mm ({100 * (sep.incident_height / wave.height - 1):+.1f}"
                 f" % of theory's), reflection coefficient {sep.reflection:.3f}")
+            if not steady and len(gauges) >= 3:
+                local = local_incident(t, gauges, wave, sep.window, sep.k)
+                log("    incident H1 at each gauge (with its two neighbours): " + ", ".join(
+                    f"{n} {100 * (h / wave.height - 1):+.1f} %" for n, h in local.items()))
     png = Path(png) if png else folder / "gauges.png"
     _plot(png, t, gauges, linear, reports)
     log(f"  plot: {png}")

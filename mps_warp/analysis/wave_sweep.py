@@ -1,7 +1,11 @@
-"""A sweep over wave periods in a wave tank (no body), against linear theory: at every gauge in the sweep's range
-([report] gauges_from, gauges_to; all gauges without them) the first-harmonic height over the steady window before
-the beach's reflection returns, and the up-crossing period (analysis/report.py); per member the incident wave's
-height, its wavenumber and the beach's reflection coefficient from all the gauges (report.separate_gauges).
+"""A sweep over wave periods in a wave tank (no body), against linear theory. At every gauge in the sweep's range
+([report] gauges_from, gauges_to; all gauges without them): the incident wave's first-harmonic height, separated
+from the beach's reflection with the gauge's two neighbours once the incident wave is steady at every gauge
+(report.local_incident), the single gauge's first-harmonic height in its window before the reflection returns where
+it has one, and the up-crossing period from the wave's arrival to the end (report.arrived_period). Per member: the
+incident wave's height and wavenumber from all the gauges, and the beach's reflection coefficient once the
+reflected wave is steady too (report.separate_gauges). The goals (issue 24) are judged on the incident heights and
+the periods.
 
 The figures come from each member's results.h5, not from sweep.csv, so that a sweep run before a figure existed
 is reported in full. Writes FOLDER/wave_periods.csv (a row per member and gauge, then the array's row with gauge
@@ -17,33 +21,31 @@ import numpy as np
 
 from ..io.results import read_results
 from ..physics.wavemaker import regular_wave
-from .report import analyse_gauge, arrived_period, separate_gauges, steady_window
+from .report import analyse_gauge, arrived_period, local_incident, separate_gauges, steady_window
 
 HEIGHT_GOAL = 0.03  # issue 24: height within 3 % of linear theory
 PERIOD_GOAL = 0.02  # and period within 2 %
 
 
 def member_figures(folder: Path, x_range: tuple[float, float]) -> dict:
-    """{"period", "height", "gauges": [{name, x, H1_over_H, T_over_T}], "incident": Separation or None}."""
+    """{"period", "height", "k", "gauges": [{name, x, incident_over_H, H1_over_H, T_over_T}], "incident" and
+    "reflection": report.Separation or None}."""
     r = read_results(folder)
     case, t = r.case, r.gauge_time
     wave = regular_wave(case)
-    gauges = []
-    for name, (x, eta) in sorted(r.gauges.items(), key=lambda item: item[1][0]):
-        if not x_range[0] - 1e-9 <= x <= x_range[1] + 1e-9:
-            continue
-        window = steady_window(case, wave, x, t[-1])
-        h1 = period = math.nan
-        if window[1] - window[0] >= wave.period:
-            g = analyse_gauge(t, eta, x, wave, window, name)
-            h1, period = g.harmonic_height / wave.height, g.period / wave.period
-        else:
-            period = arrived_period(t, eta, wave, window[0]) / wave.period
-        gauges.append({"name": name, "x": float(x), "H1_over_H": h1, "T_over_T": period,
-                       "window": window})
     inside = {n: g for n, g in r.gauges.items() if x_range[0] - 1e-9 <= g[0] <= x_range[1] + 1e-9}
-    return {"period": wave.period, "height": wave.height, "k": wave.k, "gauges": gauges,
-            "incident": separate_gauges(case, wave, t, inside)}
+    incident = separate_gauges(case, wave, t, inside, steady_reflection=False)
+    local = local_incident(t, inside, wave, incident.window, incident.k) if incident and len(inside) >= 3 else {}
+    gauges = []
+    for name, (x, eta) in sorted(inside.items(), key=lambda item: item[1][0]):
+        window = steady_window(case, wave, x, t[-1])
+        h1 = math.nan
+        if window[1] - window[0] >= wave.period:
+            h1 = analyse_gauge(t, eta, x, wave, window, name).harmonic_height / wave.height
+        gauges.append({"name": name, "x": float(x), "incident_over_H": local.get(name, math.nan) / wave.height,
+                       "H1_over_H": h1, "T_over_T": arrived_period(t, eta, wave, window[0]) / wave.period})
+    return {"period": wave.period, "height": wave.height, "k": wave.k, "gauges": gauges, "incident": incident,
+            "reflection": separate_gauges(case, wave, t, inside, steady_reflection=True)}
 
 
 def wave_sweep_report(folder: Path, manifest: dict, rows: list[dict], report: dict, png: Path | None,
@@ -59,26 +61,29 @@ def wave_sweep_report(folder: Path, manifest: dict, rows: list[dict], report: di
     if not members:
         log("  no complete member: no wave figures")
         return {"members": []}
-    log("  waves against linear theory: first-harmonic height over H (steady window before the reflection) and "
-        "up-crossing period over T at each gauge; the incident wave from all gauges")
+    log("  waves against linear theory, at each gauge: the incident wave's first-harmonic height over H (separated "
+        "from the reflection with the two neighbours), in brackets the gauge's own before the reflection returns, "
+        "and the up-crossing period over T")
     worst_h = worst_t = 0.0
     for m in members:
         cells = []
         for g in m["gauges"]:
-            h, p = g["H1_over_H"], g["T_over_T"]
-            cells.append(f"{g['name']} " + (f"H {100 * (h - 1):+.1f} %" if np.isfinite(h) else "H -")
+            inc, h, p = g["incident_over_H"], g["H1_over_H"], g["T_over_T"]
+            cells.append(f"{g['name']} " + (f"H {100 * (inc - 1):+.1f} %" if np.isfinite(inc) else "H -")
+                         + (f" ({100 * (h - 1):+.1f})" if np.isfinite(h) else "")
                          + (f" T {100 * (p - 1):+.2f} %" if np.isfinite(p) else " T -"))
-            if np.isfinite(h):
-                worst_h = max(worst_h, abs(h - 1))
+            if np.isfinite(inc):
+                worst_h = max(worst_h, abs(inc - 1))
             if np.isfinite(p):
                 worst_t = max(worst_t, abs(p - 1))
-        s = m["incident"]
-        if s is not None:
-            worst_h = max(worst_h, abs(s.incident_height / m["height"] - 1))
-        inc = (f"; incident H1 {100 * (s.incident_height / m['height'] - 1):+.1f} %, k {100 * (s.k / m['k'] - 1):+.1f}"
-               f" %, reflection {s.reflection:.3f}" if s is not None else "; incident and reflected: not separated")
-        log(f"    T = {m['period']:.2f} s, H = {1000 * m['height']:.1f} mm: " + ", ".join(cells) + inc)
-    log(f"  largest height error (a gauge's window, or the incident wave) {100 * worst_h:.1f} % (goal {100 * HEIGHT_GOAL:.0f} %: "
+        s, rf = m["incident"], m["reflection"]
+        line = (f"; all gauges: incident H1 {100 * (s.incident_height / m['height'] - 1):+.1f} %, k "
+                f"{100 * (s.k / m['k'] - 1):+.1f} % (residual {s.residual:.3f})" if s is not None
+                else "; the incident wave is not steady at every gauge for two periods")
+        line += (f", reflection {rf.reflection:.3f}" if rf is not None else ", reflection: the run ends before the "
+                 "reflected wave is steady")
+        log(f"    T = {m['period']:.2f} s, H = {1000 * m['height']:.1f} mm: " + ", ".join(cells) + line)
+    log(f"  largest incident-height error at a gauge {100 * worst_h:.1f} % (goal {100 * HEIGHT_GOAL:.0f} %: "
         f"{'met' if worst_h <= HEIGHT_GOAL else 'NOT met'}), largest period error {100 * worst_t:.2f} % (goal "
         f"{100 * PERIOD_GOAL:.0f} %: {'met' if worst_t <= PERIOD_GOAL else 'NOT met'})")
     _write_csv(folder / "wave_periods.csv", members)
@@ -92,15 +97,16 @@ def wave_sweep_report(folder: Path, manifest: dict, rows: list[dict], report: di
 def _write_csv(path: Path, members: list[dict]) -> None:
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["period_s", "height_m", "gauge", "x_m", "H1_over_H", "T_over_T", "reflection", "k_over_k"])
+        w.writerow(["period_s", "height_m", "gauge", "x_m", "incident_over_H", "H1_over_H", "T_over_T", "k_over_k",
+                    "reflection"])
         for m in members:
             for g in m["gauges"]:
-                w.writerow([m["period"], m["height"], g["name"], g["x"], f"{g['H1_over_H']:.5f}",
-                            f"{g['T_over_T']:.5f}", "", ""])
-            s = m["incident"]
-            if s is not None:
-                w.writerow([m["period"], m["height"], "incident", "", f"{s.incident_height / m['height']:.5f}", "",
-                            f"{s.reflection:.5f}", f"{s.k / m['k']:.5f}"])
+                w.writerow([m["period"], m["height"], g["name"], g["x"], f"{g['incident_over_H']:.5f}",
+                            f"{g['H1_over_H']:.5f}", f"{g['T_over_T']:.5f}", "", ""])
+            s, rf = m["incident"], m["reflection"]
+            w.writerow([m["period"], m["height"], "all", "",
+                        f"{s.incident_height / m['height']:.5f}" if s else "nan", "", "",
+                        f"{s.k / m['k']:.5f}" if s else "nan", f"{rf.reflection:.5f}" if rf else "nan"])
 
 
 def _plot(path: Path, members: list[dict], title: str) -> None:
@@ -115,20 +121,20 @@ def _plot(path: Path, members: list[dict], title: str) -> None:
     cmap = plt.get_cmap("viridis")
     for j, name in enumerate(names):
         color = cmap(j / max(len(names) - 1, 1))
-        h = [next((g["H1_over_H"] for g in m["gauges"] if g["name"] == name), math.nan) for m in members]
-        p = [next((g["T_over_T"] for g in m["gauges"] if g["name"] == name), math.nan) for m in members]
-        axes[0].plot(periods, 100 * (np.array(h) - 1), "o-", color=color, ms=4, lw=1, label=name)
-        axes[1].plot(periods, 100 * (np.array(p) - 1), "o-", color=color, ms=4, lw=1, label=name)
-    inc = [(m["period"], m["incident"]) for m in members if m["incident"] is not None]
+        for ax, key in ((axes[0], "incident_over_H"), (axes[1], "T_over_T")):
+            v = [next((g[key] for g in m["gauges"] if g["name"] == name), math.nan) for m in members]
+            ax.plot(periods, 100 * (np.array(v) - 1), "o-", color=color, ms=4, lw=1, label=name)
+    inc = [m for m in members if m["incident"] is not None]
     if inc:
-        axes[0].plot([t for t, _ in inc], [100 * (s.incident_height / m["height"] - 1) for (t, s), m in
-                     zip(inc, [m for m in members if m["incident"] is not None])], "ks--", lw=1.5, ms=6,
-                     label="incident (all gauges)")
-        axes[2].plot([t for t, _ in inc], [s.reflection for _, s in inc], "ks-", label="reflection coefficient")
+        axes[0].plot([m["period"] for m in inc], [100 * (m["incident"].incident_height / m["height"] - 1)
+                                                  for m in inc], "ks--", lw=1.5, ms=6, label="all gauges")
+    ref = [m for m in members if m["reflection"] is not None]
+    if ref:
+        axes[2].plot([m["period"] for m in ref], [m["reflection"].reflection for m in ref], "ks-")
     for ax, goal in ((axes[0], 100 * HEIGHT_GOAL), (axes[1], 100 * PERIOD_GOAL)):
         ax.axhspan(-goal, goal, color="tab:green", alpha=0.12, zorder=0)
         ax.axhline(0, color="0.4", lw=0.8)
-    axes[0].set_ylabel("H1 / H - 1 [%]")
+    axes[0].set_ylabel("incident H1 / H - 1 [%]")
     axes[1].set_ylabel("T / T_paddle - 1 [%]")
     axes[2].set_ylabel("beach reflection K_r")
     axes[2].set_xlabel("wave period T [s]")
