@@ -6,6 +6,7 @@
 #   bash bench/gpu_session.sh ensemble # many scenes on one GPU: 1-16 paper rolling boxes at once (bench_ensemble.py)
 #   bash bench/gpu_session.sh rao     # the roll-RAO sweep at the paper's resolution (cases/sweeps/roll_rao.toml)
 #   bash bench/gpu_session.sh rao_restart # continue it (after a call's time limit)
+#   bash bench/gpu_session.sh waves   # issue 24's waves at 0.6-1.4 s at the paper's resolution (cases/sweeps/wave_periods.toml)
 #   bash bench/gpu_session.sh dask    # a 2-member sweep through Dask on this GPU (needs the .whl wheels)
 #   bash bench/gpu_session.sh probe   # the paper-scale wave tank for 30 steps, multigrid and Jacobi
 #   bash bench/gpu_session.sh probe_tol # the same with ppe.tolerance = 1e-4 (multigrid)
@@ -54,6 +55,12 @@ for what in "$@"; do
              mkdir -p /tmp/rao_trim && for m in /tmp/rao/members/*; do [ -f "$m/results.h5" ] && \
                python3 bench/trim_results.py "$m/results.h5" "/tmp/rao_trim/$(basename "$m").h5" --keep-frames 0; done
              tar -czf "$OUT/rao_members.tgz" -C /tmp rao_trim ;;
+    waves|waves_restart)
+             if [ "$what" = waves ]; then args="cases/sweeps/wave_periods.toml --out /tmp/waves"; else args="--restart /tmp/waves"; fi
+             timeout ${WAVES_LIMIT:-540} python3 -m mps_warp sweep $args --device cuda --no-progress 2>&1 | grep -v Warning \
+               | tail -30 | tee -a "$OUT/waves.txt"
+             python3 -m mps_warp report /tmp/waves 2>&1 | grep -v Warning | tee -a "$OUT/waves.txt"
+             cp /tmp/waves/sweep.csv /tmp/waves/wave_periods.csv /tmp/waves/wave_periods.png "$OUT/" 2>/dev/null ;;
     dask)    timeout 300 python3 -m mps_warp sweep bench/dask_gpu_sweep.toml --device cuda --dask --out /tmp/dask_sweep \
                --no-progress 2>&1 | grep -v Warning | tail -20 | tee -a "$OUT/dask.txt"; cat /tmp/dask_sweep/sweep.csv \
                >> "$OUT/dask.txt" ;;
