@@ -12,6 +12,10 @@ from support import FIELDS, GOLDEN, GOLDEN_CASES, golden_run
 
 DIAGNOSTICS = ("time", "dt", "cg_iterations", "cg_residual", "max_velocity", "surface_count", "paddle", "gauges",
                "bodies")
+# Computed on the host in float64 by numpy and scipy (the paddle's formula, its wavenumber by brentq), not by the
+# kernels: a newer numpy may change their last bit (numpy 2.4.6 against the golden files' did, by 1 ulp, while every
+# particle field stayed bit for bit: the kernels take the paddle in float32).
+HOST_FLOAT64 = ("paddle",)
 
 
 def _golden(name: str) -> dict:
@@ -26,7 +30,10 @@ def test_cpu_run_is_the_golden_state_bit_for_bit(name):
     ours = golden_run(path, overrides, steps, "cpu")
     gold = _golden(name)
     for key in FIELDS + DIAGNOSTICS:
-        np.testing.assert_array_equal(ours[key], gold[key], err_msg=f"{name}: {key}")
+        if key in HOST_FLOAT64:
+            np.testing.assert_allclose(ours[key], gold[key], rtol=1e-12, atol=1e-15, err_msg=f"{name}: {key}")
+        else:
+            np.testing.assert_array_equal(ours[key], gold[key], err_msg=f"{name}: {key}")
 
 
 @pytest.mark.cuda
