@@ -16,7 +16,8 @@ Every `--every` seconds it takes the fluid particles (in their initial order) an
   their mean height's drift and their heights' standard deviation; rowR_drift the same for the row R spacings
   under it, R = 1, 2, 4, 8, half the depth and the bottom row), top_surface (the fraction of them flagged as
   surface), top_n (their mean n / n0), n_interior (the mean n of the particles deeper than 4 l0 over its value
-  after the first step) and count (fluid particles in the tank).
+  after the first step), count (fluid particles in the tank) and v_rms (the fluid's RMS speed [mm/s], still water's
+  spurious flow).
 Prints the means over 0-0.5 s, 0.5-1.5 s, 1-5 s and 5 s to the end (a table) and saves the series (--out, .npz).
 """
 
@@ -88,6 +89,8 @@ def measure(s, case, gauges, flat, top_ids, y_top0, rows_below, n0_interior):
     interior = fluid & (y < h - 4 * l0) & (x > flat[0]) & (x < flat[1])
     row["n_interior"] = float(n[interior].mean() / n0_interior)
     row["count"] = int(fluid.sum())
+    v = s.initial_order(s.state.v.numpy())[:, :2]
+    row["v_rms"] = float(np.sqrt((v[fluid] ** 2).sum(axis=1).mean()) * 1e3)  # mm/s: still water's spurious flow
     return row
 
 

@@ -75,13 +75,13 @@ def main(argv=None) -> None:
             rows.append((f"  {k:2d} {command.kernel.key}", us(timed(command.launch, device, args.reps))))
         t0 = time.perf_counter()
         for _ in range(5):
-            P.assemble(solver.state, solver.nlist, solver.work.div, (solver.upload.device_array, solver.clock_slot))
+            solver.pressure_assembly(0.0)
         wp.synchronize_device(device)
         rows.append(("assembly + multigrid setup (launched)", us((time.perf_counter() - t0) / 5)))
         if device.is_cuda:  # its GPU activities (kernels, memsets, copies), each summed over the 5 assemblies
             wp.timing_begin(cuda_filter=wp.TIMING_ALL)
             for _ in range(5):
-                P.assemble(solver.state, solver.nlist, solver.work.div, (solver.upload.device_array, solver.clock_slot))
+                solver.pressure_assembly(0.0)
             activities: dict[str, float] = {}
             for r in wp.timing_end():
                 activities[r.name] = activities.get(r.name, 0.0) + r.elapsed / 5  # ms per assembly

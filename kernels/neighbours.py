@@ -9,7 +9,7 @@ in captured CUDA graphs side by side."""
 import warp as wp
 
 from .codes import step_dt
-from .weight import Support, weight
+from .weight import Support, weight, wendland
 
 wp.set_module_options({"enable_backward": False})
 
@@ -182,3 +182,22 @@ def number_density(nb: Neighbourhood, support: Support, n_out: wp.array(dtype=fl
         j = nb.neighbours[m, i]
         n += weight(wp.length(x[j] - xi), support.re, support.weight_kind)
     n_out[i] = n
+
+
+@wp.kernel
+def number_density_and_term(nb: Neighbourhood, support: Support, term_re: float, n_out: wp.array(dtype=float),
+                            term_out: wp.array(dtype=float)):
+    """Eq. (6)'s n_i as `number_density` (the same sum, bit for bit) and, in the same loop, the PPE density term's
+    number density: sum_j wendland(|r_ij|, term_re) over particles of every kind (term_re <= the list's radius)."""
+    i = wp.tid()
+    x = nb.x
+    xi = x[i]
+    n = float(0.0)
+    t = float(0.0)
+    for m in range(nb.count[i]):
+        j = nb.neighbours[m, i]
+        d = wp.length(x[j] - xi)
+        n += weight(d, support.re, support.weight_kind)
+        t += wendland(d, term_re)
+    n_out[i] = n
+    term_out[i] = t

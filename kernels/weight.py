@@ -1,4 +1,4 @@
-"""MPS weight functions, eqs. (3) and (4) of the paper."""
+"""MPS weight functions, eqs. (3) and (4) of the paper, and the smooth kernel of the PPE's density term."""
 
 import warp as wp
 
@@ -29,3 +29,15 @@ def weight(r: float, re: float, kind: int) -> float:
     if kind == WEIGHT_ORIGINAL:
         return re / wp.max(r, ORIGINAL_MIN_DISTANCE * re) - 1.0
     return re / (0.85 * r + 0.15 * re) - 1.0
+
+
+@wp.func
+def wendland(r: float, re: float) -> float:
+    """Wendland's C2 kernel (1 - q)^4 (1 + 4 q), q = r / re, unnormalised; zero for r >= re. The PPE's density term
+    can measure the water's compression with it (ppe.density_weight = "wendland"): smooth up to re, its sum over
+    neighbours barely depends on how they are arranged at a given density, unlike eq. (4)'s (docs/numerics.md)."""
+    q = r / re
+    if q >= 1.0:
+        return 0.0
+    a = 1.0 - q
+    return a * a * a * a * (1.0 + 4.0 * q)

@@ -1,5 +1,7 @@
 """MPS operators on a square lattice against exact fields: they must be exact in the interior."""
 
+import os
+
 import numpy as np
 import pytest
 import warp as wp
@@ -154,3 +156,50 @@ def test_viscous_term_of_quadratic_velocity(device):
     a = acc.numpy()[interior]
     np.testing.assert_allclose(a[:, 0], 2 * nu, rtol=2e-3)
     np.testing.assert_allclose(a[:, 1], 0.0, atol=2e-3 * 2 * nu)
+
+
+@pytest.mark.parametrize("re_term", [2.1, 3.1])
+def test_density_term_weight_is_n0_inside_and_leaves_n_as_it_was(device, re_term):
+    """ppe.density_weight = "wendland": the same loop gives eq. (6)'s n bit for bit and the Wendland sum, which is
+    the lattice's n0_density_term in the interior."""
+    x, xa, lat, nl, kind, interior = setup(device)
+    lat = LatticeConstants.compute(2, L0, 3.1 * L0, 4.0 * L0, 4.5 * L0, density_term_weight="wendland",
+                                   re_density_term=re_term * L0)
+    view, sup = nl.view(xa, kind), support(lat.re_density, 0)
+    n, n_alone, term = (wp.zeros(len(x), dtype=float, device=device) for _ in range(3))
+    wp.launch(nk.number_density_and_term, len(x), inputs=[view, sup, lat.re_density_term], outputs=[n, term],
+              device=device)
+    wp.launch(nk.number_density, len(x), inputs=[view, sup], outputs=[n_alone], device=device)
+    np.testing.assert_array_equal(n.numpy(), n_alone.numpy())
+    np.testing.assert_allclose(term.numpy()[interior], lat.n0_density_term, rtol=2e-6)
+
+
+def test_density_term_weight_does_not_read_disorder_as_compression(device):
+    """A measured arrangement: still water of the paper tank's former scheme (eq. (6)'s n in the density term) at
+    l0 = 0.004 m after 1 s, 950 fluid particles from mid-depth, squeezed back by the column's fitted vertical strain
+    (+0.434 %) to the lattice's particles per area (tests/data/still_water_arrangement.npz, positions in l0). Eq. (4)'s
+    n at 3.1 l0 reads it 0.6 % denser than the lattice, which is why that term spread the water out; the Wendland
+    sum at 2.1 l0 reads it within 0.1 % of n0. (Not any disorder: particles jiggled independently at random read
+    denser in every kernel, the compact one most, by Jensen's inequality; still water's neighbours move together.)"""
+    data = np.load(os.path.join(os.path.dirname(__file__), "data", "still_water_arrangement.npz"))
+    x = np.zeros((len(data["x"]), 3))
+    x[:, :2] = data["x"] * L0
+    lo, hi = x.min(0), x.max(0)
+    margin = 3.6 * L0
+    interior = ((x[:, 0] > lo[0] + margin) & (x[:, 0] < hi[0] - margin) & (x[:, 1] > lo[1] + margin)
+                & (x[:, 1] < hi[1] - margin))
+    assert interior.sum() > 200
+    kind = wp.zeros(len(x), dtype=wp.int32, device=device)
+    nl = NeighbourList(len(x), 3.6 * L0, 120, lo - L0, hi + L0, device)
+    xa = wp.array(x.astype(np.float32), dtype=wp.vec3, device=device)
+    nl.build(xa)
+    lat = LatticeConstants.compute(2, L0, 3.1 * L0, 3.1 * L0, 3.6 * L0, density_term_weight="wendland",
+                                   re_density_term=2.1 * L0)
+    n, term = (wp.zeros(len(x), dtype=float, device=device) for _ in range(2))
+    wp.launch(nk.number_density_and_term, len(x), inputs=[nl.view(xa, kind), support(lat.re_density, 0),
+                                                         lat.re_density_term], outputs=[n, term], device=device)
+    mps = n.numpy()[interior].mean() / lat.n0
+    smooth = term.numpy()[interior].mean() / lat.n0_density_term
+    print(f"\nstill water's arrangement at the lattice's density: eq. (4) n / n0 {mps:.5f}, Wendland 2.1 l0 {smooth:.5f}")
+    assert mps > 1.004
+    assert abs(smooth - 1.0) < 1e-3

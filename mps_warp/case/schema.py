@@ -129,6 +129,16 @@ SECTIONS: dict[str, tuple[str, list[Key]]] = {
            "paper's) or 'compression' (only n* > n0 counts: a particle whose support the free surface cuts, not "
            "flagged as surface, reads n* < n0 and the signed term pulls its neighbours together).",
            choices=("signed", "compression")),
+        _k("density_weight", "str", "mps", "How the density term measures n* and n0: 'mps' (eq. (6)'s number density "
+           "at mps.re_density, the paper's) or 'wendland' (a Wendland C2 kernel at ppe.density_radius, computed in "
+           "the same neighbour loop). Eq. (4)'s weight reads a disordered arrangement of the same density as "
+           "0.6 % denser than the lattice, so the term keeps still water 0.4 % expanded (0.5 l0 high at 225 rows "
+           "of water); the Wendland kernel's sum does not depend on the arrangement (docs/wave_tank.md, 'The mean "
+           "level in still water').", choices=("mps", "wendland")),
+        _k("density_radius", "float", 2.1, "Radius of the density term's Wendland kernel (ppe.density_weight = "
+           "'wendland'; unused with 'mps'). 2.1 l0 reaches the lattice's nearest and diagonal neighbours only, so "
+           "the row under the free surface has its whole support and is not pulled towards the surface.", "l0",
+           low=1.5, high=5.0),
         _k("tolerance", "float", 1.0e-6, "Relative tolerance on the true residual |b - A p| / |b|.", "",
            low=0.0, high=1.0, low_open=True, high_open=True),
         _k("max_iterations", "int", 2000, "Conjugate-gradient iteration cap; reaching it stops the run.", "",

@@ -83,9 +83,12 @@ class PressureSolver(StateOwner):
                   inputs=[self.row, self.row_count, self.coef, self.diag, x, y, alpha, beta, z])
 
     # -- stages -------------------------------------------------------------------------------------
-    def assemble(self, state: ParticleState, nlist: NeighbourList, div: wp.array, clock: tuple) -> None:
-        """PPE assembly: Laplacian weights, diagonal and right-hand side at the predicted positions; clock =
-        (values, slot) where the kernels read the step dt (kernels/codes.py step_dt)."""
+    def assemble(self, state: ParticleState, nlist: NeighbourList, div: wp.array, n_term: wp.array,
+                 clock: tuple) -> None:
+        """PPE assembly: Laplacian weights, diagonal and right-hand side at the predicted positions; n_term: the
+        density term's number density (state.n, or its own measure: LatticeConstants.density_term_weight), against
+        the lattice's n0_density_term; clock = (values, slot) where the kernels read the step dt (kernels/codes.py
+        step_dt)."""
         if self.coef.shape[0] != nlist.capacity:
             self.row = column_array(nlist.capacity, state.count, wp.int32, self.device)
             self.coef = column_array(nlist.capacity, state.count, COEF_DTYPE, self.device)
@@ -94,8 +97,8 @@ class PressureSolver(StateOwner):
                   inputs=[nlist.view(state.x, state.kind), state.surface, self.support, L.n0_laplacian, self.air],
                   outputs=[self.row, self.row_count, self.coef, self.diag])
         wp.launch(pk.source, dim=state.count, device=self.device,
-                  inputs=[state.kind, state.surface, state.n, div, self.source_kind, self.compression_only, self.gamma,
-                          self.rho, *clock, L.n0, L.laplacian_coefficient], outputs=[self.b])
+                  inputs=[state.kind, state.surface, n_term, div, self.source_kind, self.compression_only, self.gamma,
+                          self.rho, *clock, L.n0_density_term, L.laplacian_coefficient], outputs=[self.b])
         if self.multigrid is not None:
             self.multigrid.setup(self, state.x, state.kind, state.surface)
 

@@ -6,7 +6,7 @@
     viscosity   nu lap v (7)                                                 [only if physics.viscosity > 0]
     predictor   v* = v + dt (g + nu lap v), x* = x + dt v*                   (step a)
     collision   pairwise collision at x*, before the PPE sees n*            [only if collision.enabled]
-    density     number density n* (6) at x*
+    density     number density n* (6) at x* (and the PPE density term's own, with ppe.density_weight = "wendland")
     surface     free-surface flags (11) or (12)-(13)
     divergence  div v* at x*                                                 [only for the mixed source (10)]
     pressure_assembly, pressure_solve
@@ -94,14 +94,18 @@ def check_case(case):
 def list_radius(case) -> float:
     """The neighbour list's radius [m]: the largest operator radius plus the skin."""
     mps = case.mps
-    return (max(mps.re_density, mps.re_laplacian, mps.re_gradient) + mps.neighbour_skin) * case.spacing
+    radii = [mps.re_density, mps.re_laplacian, mps.re_gradient]
+    if case.ppe.density_weight == "wendland":
+        radii.append(case.ppe.density_radius)
+    return (max(radii) + mps.neighbour_skin) * case.spacing
 
 
 def lattice_constants(case) -> LatticeConstants:
     """The operators' constants of a case."""
     mps, l0 = case.mps, case.spacing
     return LatticeConstants.compute(case.physics.dimensions, l0, mps.re_density * l0, mps.re_laplacian * l0,
-                                    list_radius(case), mps.weight, mps.re_gradient * l0)
+                                    list_radius(case), mps.weight, mps.re_gradient * l0, case.ppe.density_weight,
+                                    case.ppe.density_radius * l0)
 
 
 class Solver:
@@ -403,7 +407,11 @@ class Solver:
         self.nlist.check(s.x, 0)  # the positions the density, surface, PPE and gradient read the list at
 
     def density(self, dt):
-        self._launch(nk.number_density, [self._view(), self.ops.density], [self.state.n])
+        if self.lattice.density_term_weight == "mps":
+            self._launch(nk.number_density, [self._view(), self.ops.density], [self.state.n])
+        else:  # the density term's own measure, in the same loop (ppe.density_weight)
+            self._launch(nk.number_density_and_term, [self._view(), self.ops.density, self.lattice.re_density_term],
+                         [self.state.n, self.work.n_term])
 
     def surface(self, dt):
         s = self.state
@@ -413,7 +421,8 @@ class Solver:
         self._launch(ok.velocity_divergence, [self._view(), self.state.v, self.ops.gradient], [self.work.div])
 
     def pressure_assembly(self, dt):
-        self.pressure.assemble(self.state, self.nlist, self.work.div, self._clock())
+        n_term = self.state.n if self.lattice.density_term_weight == "mps" else self.work.n_term
+        self.pressure.assemble(self.state, self.nlist, self.work.div, n_term, self._clock())
 
     def pressure_solve(self, dt):
         self.pressure.solve(self.state)
@@ -445,7 +454,8 @@ BUILT_IN = ("particles", "clock", "neighbours", "pressure", "walls", "bodies", "
 
 class StageArrays:
     """The stages' work arrays, rewritten at every step (not state): the viscous acceleration (zero without
-    viscosity), the pressure gradient, the velocity divergence, the collision's and the shifting's moves, and the
+    viscosity), the pressure gradient, the velocity divergence, the PPE density term's number density (ppe.density_weight =
+    "wendland"; unused with "mps", whose term reads n), the collision's and the shifting's moves, and the
     health check's largest speed squared and counts [bad particles, surface particles] in the domain's bounds."""
 
     def __init__(self, particles, device):
@@ -454,6 +464,7 @@ class StageArrays:
         self.acc = wp.zeros(count, dtype=wp.vec3, device=device)
         self.grad = wp.zeros(count, dtype=wp.vec3, device=device)
         self.div = wp.zeros(count, dtype=float, device=device)
+        self.n_term = wp.zeros(count, dtype=float, device=device)
         self.dv = wp.zeros(count, dtype=wp.vec3, device=device)
         self.shift = wp.zeros(count, dtype=wp.vec3, device=device)
         self.speed2 = wp.zeros(1, dtype=float, device=device)

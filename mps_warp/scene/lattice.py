@@ -28,6 +28,12 @@ def weight(r: np.ndarray, re: float, kind: str = "non_singular") -> np.ndarray:
     return np.where(r < re, w, 0.0)
 
 
+def wendland(r: np.ndarray, re: float) -> np.ndarray:
+    """Numpy twin of kernels/weight.py `wendland`: (1 - q)^4 (1 + 4 q), q = r / re, zero for r >= re."""
+    q = np.asarray(r, dtype=float) / re
+    return np.where(q < 1.0, (1.0 - q) ** 4 * (1.0 + 4.0 * q), 0.0)
+
+
 def cells(length: float, spacing: float, what: str) -> int:
     """`length / spacing` as an integer, or a CaseError naming `what`."""
     n = length / spacing
@@ -70,13 +76,20 @@ class LatticeConstants:
     lam: float  # lambda of eq. (8) at re_laplacian [m^2]
     f0: float  # |F| of eq. (12) for a particle on a flat free surface of the lattice [1/1]
     lattice_neighbours: int  # sites within the neighbour-list radius (for sizing the list)
+    # The PPE's density term (n* - n0) / n0: its weight ("mps": eq. (6)'s n itself, at re_density; "wendland":
+    # kernels/weight.py `wendland` at re_density_term) and its n0 on the full lattice
+    density_term_weight: str = "mps"
+    re_density_term: float = 0.0  # [m]; re_density for "mps"
+    n0_density_term: float = 0.0
 
     @classmethod
     def compute(
         cls, dimensions: int, spacing: float, re_density: float, re_laplacian: float, list_radius: float,
-        weight_kind: str = "non_singular", re_gradient: float | None = None,
+        weight_kind: str = "non_singular", re_gradient: float | None = None, density_term_weight: str = "mps",
+        re_density_term: float | None = None,
     ) -> "LatticeConstants":
-        """re_gradient: the gradient's and divergence's radius; None, the density's."""
+        """re_gradient: the gradient's and divergence's radius; None, the density's. density_term_weight and
+        re_density_term: the PPE density term's measure ("mps" takes eq. (6)'s n at re_density; None: re_density)."""
         off_n = lattice_offsets(spacing, re_density, dimensions)
         n0 = float(weight(np.linalg.norm(off_n, axis=1), re_density, weight_kind).sum())
         re_gradient = re_density if re_gradient is None else re_gradient
@@ -93,7 +106,15 @@ class LatticeConstants:
         f = (-half / d_h[:, None] * weight(d_h, re_density, weight_kind)[:, None]).sum(axis=0)
         f0 = dimensions / n0 * float(np.linalg.norm(f))
         count = len(lattice_offsets(spacing, list_radius, dimensions))
-        return cls(dimensions, spacing, re_density, re_laplacian, re_gradient, n0, n0_l, n0_g, lam, f0, count)
+        if density_term_weight == "mps":
+            re_t, n0_t = re_density, n0
+        elif density_term_weight == "wendland":
+            re_t = re_density if re_density_term is None else re_density_term
+            n0_t = float(wendland(np.linalg.norm(lattice_offsets(spacing, re_t, dimensions), axis=1), re_t).sum())
+        else:
+            raise ValueError(f"unknown density term weight {density_term_weight!r}, expected 'mps' or 'wendland'")
+        return cls(dimensions, spacing, re_density, re_laplacian, re_gradient, n0, n0_l, n0_g, lam, f0, count,
+                   density_term_weight, re_t, n0_t)
 
     @property
     def surface_coefficient(self) -> float:
