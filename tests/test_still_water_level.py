@@ -4,13 +4,15 @@ bench/mean_level.py).
 The columns: the paper tank's scheme (cases/wave_tank.toml) in 0.2 m x 0.9 m of still water, the paddle held, every
 gauge of the case moved into the column (0.06-0.14 m).
 - l0 = 0.02 m (45 spacings deep, 450 fluid particles, 2 s in 1,429 steps of 1.4 ms). The gauge reads where the water's
-  top row is (its mean over the run within 0.05 l0 of the top row's mean height + l0 / 2), and still water reads 0
-  within 0.1 l0 at every gauge and every step (issue 24's goal). With eq. (6)'s n in the density term
-  (ppe.density_weight = "mps", the case until 2026-12-23) it read -0.18 l0.
+  top row is (its mean over the run within 0.05 l0 of the top row's mean height + l0 / 2). Still water reading 0
+  within 0.1 l0 at every gauge and every step (issue 24's goal): with the density term's Wendland measure
+  (ppe.density_weight = "wendland", 2.1 l0) it does; with the case as shipped (eq. (6)'s n) it reads -0.18 l0, a
+  strict xfail, so that shipping a scheme that holds the level turns it into a failure to be unmarked.
 - l0 = 0.01 m (90 spacings deep, 1 s in 1,111 steps of 0.9 ms): the Lagrangian rows' vertical strain, fitted over the
-  whole column. The shipped density term (a Wendland kernel at 2.1 l0) keeps it under 0.1 %; eq. (6)'s n (the
-  paper's) spreads the water out by about 0.3 % within the first second, as its weight reads the particles'
-  disorder as compression (0.5 l0 of level at 225 rows, the paper's +1.8 mm)."""
+  whole column. The Wendland measure keeps it under 0.1 %; eq. (6)'s n spreads the water out by about 0.3 % within
+  the first second, as its weight reads the particles' disorder as compression (0.5 l0 of level at 225 rows, the
+  paper tank's +1.8 mm).
+The Wendland measure is not shipped: on the deep coarse tank at 2.1 l0 it damps the wave (docs/wave_tank.md)."""
 
 import os
 
@@ -28,7 +30,7 @@ COARSE = ["particles.spacing=0.02", "time.dt=0.0014", "time.end=2.0"]
 DEEP = ["particles.spacing=0.01", "time.dt=0.0009", "time.end=1.0"]
 RULE_BIAS = 0.05  # l0: the gauge against the top row's mean height + l0 / 2
 GOAL = 0.1  # l0: issue 24's bound on still water's reading
-STRAIN = 0.1e-2  # the shipped scheme's bound on the still column's vertical strain (measured: under 0.03 % over 10 s)
+STRAIN = 0.1e-2  # the Wendland measure's bound on the still column's vertical strain (measured: under 0.03 % over 10 s)
 
 
 def column_case(spacing: list[str], extra: list[str] = ()):
@@ -60,29 +62,33 @@ def run_column(case):
     return np.array(gauges), np.array(row), strain
 
 
-@pytest.fixture(scope="module")
-def column():
-    return run_column(column_case(COARSE))
+@pytest.fixture(scope="module", params=["shipped", "wendland"])
+def column(request):
+    extra = [] if request.param == "shipped" else ["ppe.density_weight=wendland"]
+    return request.param, run_column(column_case(COARSE, extra))
 
 
 def test_gauge_reads_the_top_row_in_still_water(column):
-    gauges, row, _ = column
+    scheme, (gauges, row, _) = column
     assert np.isfinite(gauges).all()
     # its mean over the run (the top row's sloshing moves the two apart by up to 0.15 l0 at a step)
-    print(f"\nstill water: gauges {np.round(gauges.mean(axis=0), 3)} l0, top row {row.mean():+.3f} l0 (means over 2 s)")
+    print(f"\n{scheme}: gauges {np.round(gauges.mean(axis=0), 3)} l0, top row {row.mean():+.3f} l0 (means over 2 s)")
     assert np.abs(gauges.mean(axis=0) - row.mean()).max() < RULE_BIAS
 
 
-def test_still_water_reads_zero_at_the_gauges(column):
-    gauges, _, _ = column
-    print(f"\nstill water at l0 = 0.02 m: readings {gauges.min():+.3f} to {gauges.max():+.3f} l0 over 2 s")
+def test_still_water_reads_zero_at_the_gauges(column, request):
+    scheme, (gauges, _, _) = column
+    if scheme == "shipped":
+        request.applymarker(pytest.mark.xfail(strict=True, reason="eq. (6)'s n in the density term: the top row "
+                                              "sinks 0.12-0.20 l0 at 45 rows (docs/wave_tank.md)"))
+    print(f"\n{scheme} at l0 = 0.02 m: readings {gauges.min():+.3f} to {gauges.max():+.3f} l0 over 2 s")
     assert np.abs(gauges).max() < GOAL
 
 
 @pytest.mark.parametrize("weight", ["wendland", "mps"])
 def test_deep_still_water_keeps_its_volume(weight):
-    """90 rows of still water for 1 s: the shipped density term keeps the column's height; eq. (6)'s n expands it
-    (the cause of the paper-scale tank's +1.8 mm), which shows that this test can tell the two apart."""
+    """90 rows of still water for 1 s: the Wendland measure keeps the column's height; eq. (6)'s n, as shipped, expands
+    it (the cause of the paper-scale tank's +1.8 mm), which shows that this test can tell the two apart."""
     gauges, _, strain = run_column(column_case(DEEP, [f"ppe.density_weight={weight}"]))
     print(f"\n{weight}: vertical strain {strain * 100:+.3f} %, gauges' mean {gauges[len(gauges) // 2:].mean():+.3f} l0 "
           "over 0.5-1 s")

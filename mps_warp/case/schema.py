@@ -130,14 +130,15 @@ SECTIONS: dict[str, tuple[str, list[Key]]] = {
            "flagged as surface, reads n* < n0 and the signed term pulls its neighbours together).",
            choices=("signed", "compression")),
         _k("density_weight", "str", "mps", "How the density term measures n* and n0: 'mps' (eq. (6)'s number density "
-           "at mps.re_density, the paper's) or 'wendland' (a Wendland C2 kernel at ppe.density_radius, computed in "
-           "the same neighbour loop). Eq. (4)'s weight reads a disordered arrangement of the same density as "
-           "0.6 % denser than the lattice, so the term keeps still water 0.4 % expanded (0.5 l0 high at 225 rows "
-           "of water); the Wendland kernel's sum does not depend on the arrangement (docs/wave_tank.md, 'The mean "
-           "level in still water').", choices=("mps", "wendland")),
+           "at mps.re_density, the paper's) or 'wendland' (a Wendland C2 kernel at ppe.density_radius, in the same "
+           "neighbour loop). Eq. (4)'s weight reads still water's disordered arrangement as 0.6 % denser than the "
+           "lattice, so the term spreads still water out (0.4 %: 0.5 l0 high at 225 rows); the Wendland sum keeps "
+           "its volume. Measured on the CPU at l0 = 0.02 m, 2.1 l0 also damps the wave of the deep coarse tank "
+           "(H at 1 m -36 % against -6 %); 3.1 l0 does not, but it pulls the surface's rows together by 0.2 l0 "
+           "(docs/wave_tank.md, 'The mean level in still water').", choices=("mps", "wendland")),
         _k("density_radius", "float", 2.1, "Radius of the density term's Wendland kernel (ppe.density_weight = "
-           "'wendland'; unused with 'mps'). 2.1 l0 reaches the lattice's nearest and diagonal neighbours only, so "
-           "the row under the free surface has its whole support and is not pulled towards the surface.", "l0",
+           "'wendland'; unused with 'mps'). At 2.1 l0 it reaches the lattice's nearest and diagonal neighbours only, "
+           "so the row under a flat free surface has its whole support and is not pulled towards the surface.", "l0",
            low=1.5, high=5.0),
         _k("tolerance", "float", 1.0e-6, "Relative tolerance on the true residual |b - A p| / |b|.", "",
            low=0.0, high=1.0, low_open=True, high_open=True),
