@@ -8,7 +8,7 @@ in captured CUDA graphs side by side."""
 
 import warp as wp
 
-from .codes import step_dt
+from .codes import FLUID, step_dt
 from .weight import Support, weight, wendland
 
 wp.set_module_options({"enable_backward": False})
@@ -201,3 +201,25 @@ def number_density_and_term(nb: Neighbourhood, support: Support, term_re: float,
         t += wendland(d, term_re)
     n_out[i] = n
     term_out[i] = t
+
+
+@wp.kernel
+def density_term_under_surface(nb: Neighbourhood, surface: wp.array(dtype=wp.int32), reach: float, boost: float,
+                               term: wp.array(dtype=float)):
+    """In place: the density term's number density of a particle within `reach` of a fluid particle flagged as free
+    surface (and not one itself) times `boost`, the full lattice's sum over that of the row under a flat surface, so
+    that the row under the surface is compared with what the lattice gives it there (ppe.density_surface_row)."""
+    i = wp.tid()
+    if surface[i] == 1:
+        return
+    x = nb.x
+    xi = x[i]
+    near = int(0)
+    for m in range(nb.count[i]):
+        j = nb.neighbours[m, i]
+        if surface[j] == 1 and nb.kind[j] == FLUID:
+            if wp.length(x[j] - xi) < reach:
+                near = 1
+    if near == 1:
+        term[i] = term[i] * boost
+

@@ -203,3 +203,29 @@ def test_density_term_weight_does_not_read_disorder_as_compression(device):
     print(f"\nstill water's arrangement at the lattice's density: eq. (4) n / n0 {mps:.5f}, Wendland 2.1 l0 {smooth:.5f}")
     assert mps > 1.004
     assert abs(smooth - 1.0) < 1e-3
+
+
+def test_density_term_of_the_row_under_the_surface(device):
+    """ppe.density_surface_row: under a flat lattice surface (the block's top row flagged), the row beneath reads
+    the Wendland sum at 3.1 l0 3.1 % under n0 (its support lacks the row above the surface); the boost makes it n0,
+    and the rows deeper, which have their whole support, are left as they are."""
+    x, xa, lat, nl, kind, interior = setup(device)
+    lat = LatticeConstants.compute(2, L0, 3.1 * L0, 4.0 * L0, 4.5 * L0, density_term_weight="wendland",
+                                   re_density_term=3.1 * L0)
+    row = np.rint(x[:, 1] / L0 - 0.5).astype(int)
+    inner = (x[:, 0] > 4.5 * L0) & (x[:, 0] < NX * L0 - 4.5 * L0)
+    surface = wp.array((row == NY - 1).astype(np.int32), dtype=wp.int32, device=device)
+    view = nl.view(xa, kind)
+    n, term = (wp.zeros(len(x), dtype=float, device=device) for _ in range(2))
+    wp.launch(nk.number_density_and_term, len(x), inputs=[view, support(lat.re_density, 0), lat.re_density_term],
+              outputs=[n, term], device=device)
+    before = term.numpy() / lat.n0_density_term
+    wp.launch(nk.density_term_under_surface, len(x), inputs=[view, surface, 1.5 * L0, lat.density_surface_boost],
+              outputs=[term], device=device)
+    after = term.numpy() / lat.n0_density_term
+    under, deeper = inner & (row == NY - 2), inner & (row <= NY - 3) & (row >= 5)
+    np.testing.assert_allclose(before[under], 1 / lat.density_surface_boost, rtol=1e-5)
+    assert before[under].max() < 0.97
+    np.testing.assert_allclose(after[under], 1.0, rtol=1e-5)
+    np.testing.assert_array_equal(after[deeper], before[deeper])
+    np.testing.assert_allclose(after[deeper], 1.0, rtol=1e-5)

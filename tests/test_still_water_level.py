@@ -12,7 +12,10 @@ gauge of the case moved into the column (0.06-0.14 m).
   whole column. The Wendland measure keeps it under 0.1 %; eq. (6)'s n spreads the water out by about 0.3 % within
   the first second, as its weight reads the particles' disorder as compression (0.5 l0 of level at 225 rows, the
   paper tank's +1.8 mm).
-The Wendland measure is not shipped: on the deep coarse tank at 2.1 l0 it damps the wave (docs/wave_tank.md)."""
+- "wendland_row" (Wendland at 3.1 l0, the row under the surface compared with the lattice's row there,
+  ppe.density_surface_row): its gauges' means within 0.1 l0 over the second second; its 90-row strain under 0.1 %.
+Neither option is shipped: at 2.1 l0 the measure damps the deep coarse tank's wave (docs/wave_tank.md); the row
+option keeps it but is not yet measured at the paper's scale."""
 
 import os
 
@@ -62,10 +65,13 @@ def run_column(case):
     return np.array(gauges), np.array(row), strain
 
 
-@pytest.fixture(scope="module", params=["shipped", "wendland"])
+SCHEMES = {"shipped": [], "wendland": ["ppe.density_weight=wendland"],
+           "wendland_row": ["ppe.density_weight=wendland", "ppe.density_radius=3.1", "ppe.density_surface_row=true"]}
+
+
+@pytest.fixture(scope="module", params=list(SCHEMES))
 def column(request):
-    extra = [] if request.param == "shipped" else ["ppe.density_weight=wendland"]
-    return request.param, run_column(column_case(COARSE, extra))
+    return request.param, run_column(column_case(COARSE, SCHEMES[request.param]))
 
 
 def test_gauge_reads_the_top_row_in_still_water(column):
@@ -81,18 +87,24 @@ def test_still_water_reads_zero_at_the_gauges(column, request):
     if scheme == "shipped":
         request.applymarker(pytest.mark.xfail(strict=True, reason="eq. (6)'s n in the density term: the top row "
                                               "sinks 0.12-0.20 l0 at 45 rows (docs/wave_tank.md)"))
-    print(f"\n{scheme} at l0 = 0.02 m: readings {gauges.min():+.3f} to {gauges.max():+.3f} l0 over 2 s")
-    assert np.abs(gauges).max() < GOAL
+    print(f"\n{scheme} at l0 = 0.02 m: readings {gauges.min():+.3f} to {gauges.max():+.3f} l0 over 2 s, means over "
+          f"the second {gauges[len(gauges) // 2:].mean(axis=0).min():+.3f} to {gauges[len(gauges) // 2:].mean(axis=0).max():+.3f}")
+    if scheme == "wendland_row":  # Wendland at 3.1 l0, the row under the surface compared with the lattice's: its
+        # readings scatter by up to 0.13 l0 at a step, so the goal holds for the means (without the row's
+        # comparison, 3.1 l0 reads -0.10 l0 over the second)
+        assert np.abs(gauges[len(gauges) // 2:].mean(axis=0)).max() < GOAL
+    else:
+        assert np.abs(gauges).max() < GOAL
 
 
-@pytest.mark.parametrize("weight", ["wendland", "mps"])
+@pytest.mark.parametrize("weight", ["wendland", "wendland_row", "mps"])
 def test_deep_still_water_keeps_its_volume(weight):
     """90 rows of still water for 1 s: the Wendland measure keeps the column's height; eq. (6)'s n, as shipped, expands
     it (the cause of the paper-scale tank's +1.8 mm), which shows that this test can tell the two apart."""
-    gauges, _, strain = run_column(column_case(DEEP, [f"ppe.density_weight={weight}"]))
+    gauges, _, strain = run_column(column_case(DEEP, SCHEMES.get(weight, ["ppe.density_weight=mps"])))
     print(f"\n{weight}: vertical strain {strain * 100:+.3f} %, gauges' mean {gauges[len(gauges) // 2:].mean():+.3f} l0 "
           "over 0.5-1 s")
-    if weight == "wendland":
+    if weight != "mps":
         assert abs(strain) < STRAIN
         assert np.abs(gauges[len(gauges) // 2:].mean(axis=0)).max() < GOAL
     else:

@@ -140,6 +140,10 @@ SECTIONS: dict[str, tuple[str, list[Key]]] = {
            "'wendland'; unused with 'mps'). At 2.1 l0 it reaches the lattice's nearest and diagonal neighbours only, "
            "so the row under a flat free surface has its whole support and is not pulled towards the surface.", "l0",
            low=1.5, high=5.0),
+        _k("density_surface_row", "bool", False, "With 'wendland': a particle within 1.5 l0 of a free-surface particle "
+           "(the row under the surface) compares its density with what the lattice gives that row (the sum over "
+           "the sites up to one spacing above it: 3.1 % under n0 at 3.1 l0), so that the term does not pull the "
+           "surface's rows together. A neighbour loop more after the surface detection.", ""),
         _k("tolerance", "float", 1.0e-6, "Relative tolerance on the true residual |b - A p| / |b|.", "",
            low=0.0, high=1.0, low_open=True, high_open=True),
         _k("max_iterations", "int", 2000, "Conjugate-gradient iteration cap; reaching it stops the run.", "",

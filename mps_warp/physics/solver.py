@@ -7,7 +7,7 @@
     predictor   v* = v + dt (g + nu lap v), x* = x + dt v*                   (step a)
     collision   pairwise collision at x*, before the PPE sees n*            [only if collision.enabled]
     density     number density n* (6) at x* (and the PPE density term's own, with ppe.density_weight = "wendland")
-    surface     free-surface flags (11) or (12)-(13)
+    surface     free-surface flags (11) or (12)-(13) (and the row under them, with ppe.density_surface_row)
     divergence  div v* at x*                                                 [only for the mixed source (10)]
     pressure_assembly, pressure_solve
                 PPE assembly and preconditioned CG solve, P = 0 on the surface (step b)
@@ -89,6 +89,11 @@ def check_case(case):
     paddle_motion(case)
     check_gauges(case, particles)
     return particles, deep_water_warnings(case, height)
+
+
+# ppe.density_surface_row: the reach [l0] within which a free-surface particle makes a particle one of the row under
+# the surface (the lattice's nearest and diagonal sites; the next row lies 2 l0 down)
+SURFACE_ROW_REACH = 1.5
 
 
 def list_radius(case) -> float:
@@ -416,6 +421,9 @@ class Solver:
     def surface(self, dt):
         s = self.state
         self._launch(sk.free_surface, [self._view(), s.n, self.ops.surface, self.ops.surface_rule], [s.surface])
+        if self.case.ppe.density_weight == "wendland" and self.case.ppe.density_surface_row:
+            self._launch(nk.density_term_under_surface, [self._view(), s.surface, SURFACE_ROW_REACH * self.case.spacing,
+                                                         self.lattice.density_surface_boost], [self.work.n_term])
 
     def divergence(self, dt):
         self._launch(ok.velocity_divergence, [self._view(), self.state.v, self.ops.gradient], [self.work.div])

@@ -81,6 +81,7 @@ class LatticeConstants:
     density_term_weight: str = "mps"
     re_density_term: float = 0.0  # [m]; re_density for "mps"
     n0_density_term: float = 0.0
+    density_surface_boost: float = 1.0  # the Wendland lattice sum over its part under a flat surface's top row
 
     @classmethod
     def compute(
@@ -106,15 +107,20 @@ class LatticeConstants:
         f = (-half / d_h[:, None] * weight(d_h, re_density, weight_kind)[:, None]).sum(axis=0)
         f0 = dimensions / n0 * float(np.linalg.norm(f))
         count = len(lattice_offsets(spacing, list_radius, dimensions))
+        boost = 1.0
         if density_term_weight == "mps":
             re_t, n0_t = re_density, n0
         elif density_term_weight == "wendland":
             re_t = re_density if re_density_term is None else re_density_term
-            n0_t = float(wendland(np.linalg.norm(lattice_offsets(spacing, re_t, dimensions), axis=1), re_t).sum())
+            off_t = lattice_offsets(spacing, re_t, dimensions)
+            w_t = wendland(np.linalg.norm(off_t, axis=1), re_t)
+            n0_t = float(w_t.sum())
+            # the row under a flat surface: the lattice's sites up to one spacing above it
+            boost = n0_t / float(w_t[off_t[:, -1] <= 1.0000001 * spacing].sum())
         else:
             raise ValueError(f"unknown density term weight {density_term_weight!r}, expected 'mps' or 'wendland'")
         return cls(dimensions, spacing, re_density, re_laplacian, re_gradient, n0, n0_l, n0_g, lam, f0, count,
-                   density_term_weight, re_t, n0_t)
+                   density_term_weight, re_t, n0_t, boost)
 
     @property
     def surface_coefficient(self) -> float:
