@@ -7,7 +7,7 @@
 #   bash bench/gpu_session.sh rao     # the roll-RAO sweep at the paper's resolution (cases/sweeps/roll_rao.toml)
 #   bash bench/gpu_session.sh rao_restart # continue it (after a call's time limit)
 #   bash bench/gpu_session.sh waves   # issue 24's waves at 0.6-1.4 s at the paper's resolution (cases/sweeps/wave_periods.toml)
-#   bash bench/gpu_session.sh density # the paper tank 10 s with the density term's Wendland measure at 2.1 and 3.1 l0 (issue 24)
+#   bash bench/gpu_session.sh density # the paper tank 10 s with the density term's Wendland measure (3.1 l0 with the row under the surface, 2.1, 3.1; issue 24)
 #   bash bench/gpu_session.sh dask    # a 2-member sweep through Dask on this GPU (needs the .whl wheels)
 #   bash bench/gpu_session.sh probe   # the paper-scale wave tank for 30 steps, multigrid and Jacobi
 #   bash bench/gpu_session.sh probe_tol # the same with ppe.tolerance = 1e-4 (multigrid)
@@ -98,10 +98,11 @@ for what in "$@"; do
     runloop) timeout 120 python3 bench/profile_run.py cases/rolling_box.toml --device cuda --end 1.0 2>&1 \
                | grep -v Warning | tee -a "$OUT/profile_run.txt" ;;
     wave)    run_case wave_tank cases/wave_tank.toml 590 ;;
-    density) for r in 2.1 3.1; do
-               run_case "wave_tank_wendland_$r" cases/wave_tank.toml ${DENSITY_LIMIT:-280} \
-                 "--set ppe.density_weight=wendland --set ppe.density_radius=$r"
-               python3 -m mps_warp report "/tmp/runs/wave_tank_wendland_$r" 2>&1 | grep -v Warning \
+    density) for v in row:3.1:true 2.1:2.1:false 3.1:3.1:false; do  # name:radius:row under the surface
+               name=${v%%:*}; rest=${v#*:}; r=${rest%%:*}; row=${rest#*:}
+               run_case "wave_tank_wendland_$name" cases/wave_tank.toml ${DENSITY_LIMIT:-180} \
+                 "--set ppe.density_weight=wendland --set ppe.density_radius=$r --set ppe.density_surface_row=$row"
+               python3 -m mps_warp report "/tmp/runs/wave_tank_wendland_$name" 2>&1 | grep -v Warning \
                  | tee -a "$OUT/density.txt"
              done ;;
     capped)  run_case wave_tank_capped cases/wave_tank.toml 590 "--set mps.gradient=capped" ;;
