@@ -200,7 +200,8 @@ def test_density_term_weight_does_not_read_disorder_as_compression(device):
                                                          lat.re_density_term], outputs=[n, term], device=device)
     mps = n.numpy()[interior].mean() / lat.n0
     smooth = term.numpy()[interior].mean() / lat.n0_density_term
-    print(f"\nstill water's arrangement at the lattice's density: eq. (4) n / n0 {mps:.5f}, Wendland 2.1 l0 {smooth:.5f}")
+    print(f"\nstill water's arrangement at the lattice's density: eq. (4) n / n0 {mps:.5f}, "
+          f"Wendland 2.1 l0 {smooth:.5f}")
     assert mps > 1.004
     assert abs(smooth - 1.0) < 1e-3
 

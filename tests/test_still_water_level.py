@@ -87,12 +87,13 @@ def test_still_water_reads_zero_at_the_gauges(column, request):
     if scheme == "shipped":
         request.applymarker(pytest.mark.xfail(strict=True, reason="eq. (6)'s n in the density term: the top row "
                                               "sinks 0.12-0.20 l0 at 45 rows (docs/wave_tank.md)"))
+    late = gauges[len(gauges) // 2:].mean(axis=0)
     print(f"\n{scheme} at l0 = 0.02 m: readings {gauges.min():+.3f} to {gauges.max():+.3f} l0 over 2 s, means over "
-          f"the second {gauges[len(gauges) // 2:].mean(axis=0).min():+.3f} to {gauges[len(gauges) // 2:].mean(axis=0).max():+.3f}")
+          f"the second {late.min():+.3f} to {late.max():+.3f}")
     if scheme == "wendland_row":  # Wendland at 3.1 l0, the row under the surface compared with the lattice's: its
         # readings scatter by up to 0.13 l0 at a step, so the goal holds for the means (without the row's
         # comparison, 3.1 l0 reads -0.10 l0 over the second)
-        assert np.abs(gauges[len(gauges) // 2:].mean(axis=0)).max() < GOAL
+        assert np.abs(late).max() < GOAL
     else:
         assert np.abs(gauges).max() < GOAL
 
@@ -106,6 +107,6 @@ def test_deep_still_water_keeps_its_volume(weight):
           "over 0.5-1 s")
     if weight != "mps":
         assert abs(strain) < STRAIN
-        assert np.abs(gauges[len(gauges) // 2:].mean(axis=0)).max() < GOAL
+        assert np.abs(late).max() < GOAL
     else:
         assert strain > 2 * STRAIN

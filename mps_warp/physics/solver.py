@@ -462,9 +462,10 @@ BUILT_IN = ("particles", "clock", "neighbours", "pressure", "walls", "bodies", "
 
 class StageArrays:
     """The stages' work arrays, rewritten at every step (not state): the viscous acceleration (zero without
-    viscosity), the pressure gradient, the velocity divergence, the PPE density term's number density (ppe.density_weight =
-    "wendland"; unused with "mps", whose term reads n), the collision's and the shifting's moves, and the
-    health check's largest speed squared and counts [bad particles, surface particles] in the domain's bounds."""
+    viscosity), the pressure gradient, the velocity divergence, the PPE density term's number density
+    (ppe.density_weight = "wendland"; unused with "mps", whose term reads n), the collision's and the shifting's
+    moves, and the health check's largest speed squared and counts [bad particles, surface particles] in the
+    domain's bounds."""
 
     def __init__(self, particles, device):
         count = particles.count
