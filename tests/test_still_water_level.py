@@ -103,8 +103,8 @@ def test_deep_still_water_keeps_its_volume(weight):
     """90 rows of still water for 1 s: the Wendland measure keeps the column's height; eq. (6)'s n, as shipped, expands
     it (the cause of the paper-scale tank's +1.8 mm), which shows that this test can tell the two apart."""
     gauges, _, strain = run_column(column_case(DEEP, SCHEMES.get(weight, ["ppe.density_weight=mps"])))
-    print(f"\n{weight}: vertical strain {strain * 100:+.3f} %, gauges' mean {gauges[len(gauges) // 2:].mean():+.3f} l0 "
-          "over 0.5-1 s")
+    late = gauges[len(gauges) // 2:].mean(axis=0)
+    print(f"\n{weight}: vertical strain {strain * 100:+.3f} %, gauges' mean {late.mean():+.3f} l0 over 0.5-1 s")
     if weight != "mps":
         assert abs(strain) < STRAIN
         assert np.abs(late).max() < GOAL
