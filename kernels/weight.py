@@ -35,7 +35,8 @@ def weight(r: float, re: float, kind: int) -> float:
 def wendland(r: float, re: float) -> float:
     """Wendland's C2 kernel (1 - q)^4 (1 + 4 q), q = r / re, unnormalised; zero for r >= re. The PPE's density term
     can measure the water's compression with it (ppe.density_weight = "wendland"): smooth up to re, its sum over
-    neighbours barely depends on how they are arranged at a given density, unlike eq. (4)'s (docs/numerics.md)."""
+    neighbours barely depends on how they are arranged at a given density, unlike eq. (4)'s (docs/wave_tank.md,
+    "The mean level in still water")."""
     q = r / re
     if q >= 1.0:
         return 0.0

@@ -58,6 +58,14 @@ def test_bad_input_names_the_key(text, overrides, needle):
     assert needle in str(e.value)
 
 
+def test_surface_row_without_the_wendland_measure_is_refused():
+    from mps_warp.physics.solver import check_case
+
+    with pytest.raises(CaseError, match="ppe.density_surface_row = true needs ppe.density_weight = 'wendland'"):
+        check_case(parse_case(MINIMAL, ["ppe.density_surface_row=true"]))
+    check_case(parse_case(MINIMAL, ["ppe.density_surface_row=true", "ppe.density_weight=wendland"]))
+
+
 def test_missing_file():
     with pytest.raises(CaseError, match="does not exist"):
         load_case("/nonexistent/case.toml")

@@ -76,3 +76,11 @@ def deep_water_warnings(case, fluid_height: float) -> list[str]:
                 f"re_laplacian {mps.re_laplacian:g} l0): 2.1 / 2.1 / 4.0 blew up at 90 and 225 spacings "
                 f"(docs/numerics.md); one radius (3.1 l0 for all three) ran the paper's 225-spacing tank to 10 s"]
     return []
+
+
+def check_density_term(case) -> None:
+    """ppe.density_surface_row works on the Wendland measure only: refused with ppe.density_weight = 'mps'."""
+    ppe = case.ppe
+    if ppe.density_surface_row and ppe.density_weight != "wendland":
+        raise CaseError(f"ppe.density_surface_row = true needs ppe.density_weight = 'wendland' (it is "
+                        f"{ppe.density_weight!r}): the row under the surface is compared on the Wendland measure")

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from ..case.limits import check_time_step, deep_water_warnings
+from ..case.limits import check_density_term, check_time_step, deep_water_warnings
 from ..errors import SimulationError
 from ..kernels import integration as ik
 from ..kernels import neighbours as nk
@@ -86,6 +86,7 @@ def check_case(case):
     particles = build_particles(case)
     height = fluid_height(particles, case.spacing)
     check_time_step(case, height)
+    check_density_term(case)
     paddle_motion(case)
     check_gauges(case, particles)
     return particles, deep_water_warnings(case, height)
@@ -421,7 +422,7 @@ class Solver:
     def surface(self, dt):
         s = self.state
         self._launch(sk.free_surface, [self._view(), s.n, self.ops.surface, self.ops.surface_rule], [s.surface])
-        if self.case.ppe.density_weight == "wendland" and self.case.ppe.density_surface_row:
+        if self.case.ppe.density_surface_row:  # (with the Wendland measure only: case/limits.py)
             self._launch(nk.density_term_under_surface, [self._view(), s.surface, SURFACE_ROW_REACH * self.case.spacing,
                                                          self.lattice.density_surface_boost], [self.work.n_term])
 
