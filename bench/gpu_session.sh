@@ -7,7 +7,10 @@
 #   bash bench/gpu_session.sh rao     # the roll-RAO sweep at the paper's resolution (cases/sweeps/roll_rao.toml)
 #   bash bench/gpu_session.sh rao_restart # continue it (after a call's time limit)
 #   bash bench/gpu_session.sh waves   # issue 24's waves at 0.6-1.4 s at the paper's resolution (cases/sweeps/wave_periods.toml)
-#   bash bench/gpu_session.sh density # the paper tank 10 s with the density term's Wendland measure (3.1 l0 with the row under the surface, 2.1, 3.1; issue 24)
+#   bash bench/gpu_session.sh density # the paper tank 10 s with the density term's Wendland measure (3.1 l0 with the row under the surface, 2.1, 3.1; issue 24;
+#                                     DENSITY_VARIANTS="row:3.1:true" for the first only)
+#   bash bench/gpu_session.sh wheels  # install the .whl folder's wheels (Dask: carry .whl, made with `pip download distributed
+#                                     # dask -d .whl --python-version 3.12 --only-binary=:all: --platform manylinux2014_x86_64`)
 #   bash bench/gpu_session.sh dask    # a 2-member sweep through Dask on this GPU (needs the .whl wheels)
 #   bash bench/gpu_session.sh probe   # the paper-scale wave tank for 30 steps, multigrid and Jacobi
 #   bash bench/gpu_session.sh probe_tol # the same with ppe.tolerance = 1e-4 (multigrid)
@@ -62,6 +65,7 @@ for what in "$@"; do
                | tail -30 | tee -a "$OUT/waves.txt"
              python3 -m mps_warp report /tmp/waves 2>&1 | grep -v Warning | tee -a "$OUT/waves.txt"
              cp /tmp/waves/sweep.csv /tmp/waves/wave_periods.csv /tmp/waves/wave_periods.png "$OUT/" 2>/dev/null ;;
+    wheels)  python3 -m pip install -q --no-deps --no-index --target /tmp/site .whl/*.whl 2>&1 | tail -3 | tee -a "$OUT/wheels.txt" ;;
     dask)    timeout 300 python3 -m mps_warp sweep bench/dask_gpu_sweep.toml --device cuda --dask --out /tmp/dask_sweep \
                --no-progress 2>&1 | grep -v Warning | tail -20 | tee -a "$OUT/dask.txt"; cat /tmp/dask_sweep/sweep.csv \
                >> "$OUT/dask.txt" ;;
@@ -98,7 +102,7 @@ for what in "$@"; do
     runloop) timeout 120 python3 bench/profile_run.py cases/rolling_box.toml --device cuda --end 1.0 2>&1 \
                | grep -v Warning | tee -a "$OUT/profile_run.txt" ;;
     wave)    run_case wave_tank cases/wave_tank.toml 590 ;;
-    density) for v in row:3.1:true 2.1:2.1:false 3.1:3.1:false; do  # name:radius:row under the surface
+    density) for v in ${DENSITY_VARIANTS:-row:3.1:true 2.1:2.1:false 3.1:3.1:false}; do  # name:radius:row under the surface
                name=${v%%:*}; rest=${v#*:}; r=${rest%%:*}; row=${rest#*:}
                run_case "wave_tank_wendland_$name" cases/wave_tank.toml ${DENSITY_LIMIT:-180} \
                  "--set ppe.density_weight=wendland --set ppe.density_radius=$r --set ppe.density_surface_row=$row"
