@@ -4,9 +4,10 @@ import warp as wp
 
 from .codes import DUMMY, FLUID
 from .neighbours import Neighbourhood
+from .options import MODULE_OPTIONS
 from .weight import Support, weight
 
-wp.set_module_options({"enable_backward": False})
+wp.set_module_options(MODULE_OPTIONS)
 
 
 @wp.kernel

@@ -3,8 +3,9 @@
 import warp as wp
 
 from .codes import FLUID
+from .options import MODULE_OPTIONS
 
-wp.set_module_options({"enable_backward": False})
+wp.set_module_options(MODULE_OPTIONS)
 
 
 @wp.kernel

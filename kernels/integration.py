@@ -4,8 +4,9 @@ import warp as wp
 
 from .codes import DUMMY, FLUID, step_dt
 from .neighbours import Neighbourhood
+from .options import MODULE_OPTIONS
 
-wp.set_module_options({"enable_backward": False})
+wp.set_module_options(MODULE_OPTIONS)
 
 
 @wp.kernel

@@ -14,7 +14,9 @@ from typing import Any
 
 import warp as wp
 
-wp.set_module_options({"enable_backward": False})
+from .options import MODULE_OPTIONS
+
+wp.set_module_options(MODULE_OPTIONS)
 
 # dots[...]
 BB = wp.constant(0)  # b.b

@@ -12,9 +12,10 @@ from typing import Any, NamedTuple
 
 import warp as wp
 
+from .options import MODULE_OPTIONS
 from .pressure import is_unknown
 
-wp.set_module_options({"enable_backward": False})
+wp.set_module_options(MODULE_OPTIONS)
 
 
 @wp.func

@@ -9,9 +9,10 @@ in captured CUDA graphs side by side."""
 import warp as wp
 
 from .codes import FLUID, step_dt
+from .options import MODULE_OPTIONS
 from .weight import Support, weight, wendland
 
-wp.set_module_options({"enable_backward": False})
+wp.set_module_options(MODULE_OPTIONS)
 
 
 @wp.struct
@@ -94,6 +95,7 @@ def build_neighbour_list(
     i = cells.order[tid]
     xi = x[i]
     capacity = neighbours.shape[0]
+    radius2 = radius * radius
     n = int(0)
     x_start = world_cell((xi[0] - radius) * cells.inv)
     x_end = world_cell((xi[0] + radius) * cells.inv)
@@ -109,7 +111,7 @@ def build_neighbour_list(
             for k in range(cells.start[c], cells.end[c]):
                 j = cells.order[k]
                 if j != i:
-                    if wp.length(x[j] - xi) < radius:
+                    if wp.length_sq(x[j] - xi) < radius2:
                         if n < capacity:
                             neighbours[n, i] = j
                         n += 1

@@ -6,8 +6,9 @@ from .codes import (CORRECTION_ALL, CORRECTION_SURFACE, DUMMY, FLUID, GRADIENT_C
                     GRADIENT_SYMMETRIC, GRADIENT_SYMMETRIC_RELATIVE)
 from .neighbours import Neighbourhood
 from .weight import Support, weight
+from .options import MODULE_OPTIONS
 
-wp.set_module_options({"enable_backward": False})
+wp.set_module_options(MODULE_OPTIONS)
 
 
 @wp.kernel

@@ -3,8 +3,9 @@
 import warp as wp
 
 from .codes import WEIGHT_ORIGINAL
+from .options import MODULE_OPTIONS
 
-wp.set_module_options({"enable_backward": False})
+wp.set_module_options(MODULE_OPTIONS)
 
 
 # The original kernel (3) is singular at r = 0; distances are floored at this fraction of re.
