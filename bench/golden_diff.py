@@ -14,7 +14,7 @@ import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(os.path.dirname(HERE), "tests"))
-from support import GOLDEN, GOLDEN_CASES, golden_run  # noqa: E402
+from support import GOLDEN, GOLDEN_CASES, golden_run, golden_spacing  # noqa: E402
 
 
 def main() -> None:
@@ -29,8 +29,7 @@ def main() -> None:
         ours = golden_run(path, overrides, steps, args.device)
         with np.load(os.path.join(GOLDEN, f"{name}_cpu.npz")) as f:
             gold = dict(f)
-        xs = np.unique(gold["x"][:, 0])
-        l0 = float(np.min(np.diff(xs))) if len(xs) > 1 else 1.0
+        l0 = golden_spacing(path, overrides)
         dx = float(np.abs(ours["x"] - gold["x"]).max()) / l0
         dv = float(np.abs(ours["v"] - gold["v"]).max()) / max(float(np.abs(gold["v"]).max()), 1e-9)
         dp = float(np.abs(ours["p"] - gold["p"]).max()) / max(float(np.abs(gold["p"]).max()), 1e-9)

@@ -115,6 +115,13 @@ GOLDEN_CASES = {
 FIELDS = ("x", "v", "p", "n", "surface")
 
 
+def golden_spacing(path: str, overrides: list[str]) -> float:
+    """The golden case's particle spacing l0 [m] (the scale of its CUDA tolerance on positions)."""
+    from mps_warp.case import load_case
+
+    return load_case(os.path.join(CASES, path), overrides).spacing
+
+
 def golden_run(path: str, overrides: list[str], steps: int, device: str) -> dict[str, np.ndarray]:
     """The case for `steps` steps: the particle fields at the end in the initial particle order, and every
     step's diagnostics (time, dt, CG iterations and residual, largest speed, surface count, gauges, paddle,

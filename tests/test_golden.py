@@ -1,14 +1,14 @@
 """Golden states: every shipped CPU case (and the paper-scale cases at a coarse spacing) for a few steps against
 the state stored in tests/golden/ when the numerics were last changed on purpose. On the CPU the run must give it
-bit for bit (a restructuring changes nothing); on CUDA within round-off (its hash grid orders neighbours
-differently, so sums round differently)."""
+bit for bit (a restructuring changes nothing); on CUDA within round-off (its threads sum in another order and
+its compiler fuses other multiply-adds, so sums round differently)."""
 
 import os
 
 import numpy as np
 import pytest
 
-from support import FIELDS, GOLDEN, GOLDEN_CASES, golden_run
+from support import FIELDS, GOLDEN, GOLDEN_CASES, golden_run, golden_spacing
 
 DIAGNOSTICS = ("time", "dt", "cg_iterations", "cg_residual", "max_velocity", "surface_count", "paddle", "gauges",
                "bodies")
@@ -43,8 +43,9 @@ def test_cuda_run_is_the_golden_state_within_round_off(cuda_device, name):
     ours = golden_run(path, overrides, steps, cuda_device)
     gold = _golden(name)
     np.testing.assert_array_equal(ours["time"], gold["time"])
-    spacing = float(np.min(np.abs(np.diff(np.sort(np.unique(gold["x"][:, 0]))))))  # at least a lattice step
-    assert np.abs(ours["x"] - gold["x"]).max() <= 1e-3 * spacing, name
+    # Measured on an H200 (bench/golden_diff.py, bench/NOTES.md): positions within 2.4e-5 l0, speeds 1.9e-4 of the
+    # largest, pressures 4.3e-5, the same surface flags and CG iterations, body series within 3.2e-3 of their scale.
+    assert np.abs(ours["x"] - gold["x"]).max() <= 1e-3 * golden_spacing(path, overrides), name
     speed = max(float(np.abs(gold["v"]).max()), 1e-6)
     assert np.abs(ours["v"] - gold["v"]).max() <= 1e-2 * speed, name
     pressure = max(float(np.abs(gold["p"]).max()), 1.0)
