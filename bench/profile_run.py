@@ -80,10 +80,11 @@ def main(argv=None):
         # _run_stages is also called inside fetch's step when a step is retaken: counted where it runs
         setattr(cls, name, timed(seconds, f"{cls.__name__}.{name}", fn))
     seen = {}
-    original_step = Solver.step
+    original_begin, original_end = Solver.begin_step, Solver.end_step
 
     durations = []
     span = {}
+    started_at = {}
     original_final = RunOutput.write_final_state
 
     def write_final_state(self):  # after the loop (and its last frame): the end of the span timed
@@ -93,18 +94,26 @@ def main(argv=None):
 
     RunOutput.write_final_state = write_final_state
 
-    def step(self):
+    # The run loop steps the solver in halves (begin_step queues the step, end_step waits for it and checks it):
+    # a step's time is from the first half's start to the second half's end.
+    def begin_step(self):
         seen["solver"] = self
         COUNTING["on"] = len(durations) >= args.skip
         t0 = time.perf_counter()
+        started_at["t"] = t0
         if len(durations) == args.skip:
             span["start"] = t0
-        try:
-            return original_step(self)
-        finally:
-            durations.append(time.perf_counter() - t0)
+        return original_begin(self)
 
-    Solver.step = timed(seconds, "Solver.step", step)
+    def end_step(self):
+        try:
+            return original_end(self)
+        finally:
+            durations.append(time.perf_counter() - started_at["t"])
+            if COUNTING["on"]:
+                seconds["Solver.step"] = seconds.get("Solver.step", 0.0) + durations[-1]
+
+    Solver.begin_step, Solver.end_step = begin_step, end_step
     collections = {0: [0, 0.0], 1: [0, 0.0], 2: [0, 0.0]}  # generation: [collections, seconds]
     started = {}
 
@@ -124,7 +133,7 @@ def main(argv=None):
                 iterations = np.asarray(f["steps/cg_iterations"])
     finally:
         gc.callbacks.remove(on_gc)
-        Solver.step = original_step
+        Solver.begin_step, Solver.end_step = original_begin, original_end
         RunOutput.write_final_state = original_final
         for cls, name, fn in originals:
             setattr(cls, name, fn)
