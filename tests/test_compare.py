@@ -9,13 +9,14 @@ import pytest
 from mps_warp.case import load_case
 from mps_warp.cli import main
 from mps_warp.analysis.compare import EXIT_DIFFERENT, compare
+from mps_warp.io.results import read_results
 from mps_warp.physics.wavemaker import regular_wave
 
 CASE = load_case("cases/rolling_box.toml")
 WAVE = regular_wave(CASE)
 
 
-def write_run(folder, gain=1.0, delay=0.0, roll_gain=1.0, end=6.0, noise=0.0):
+def write_run(folder, gain=1.0, delay=0.0, roll_gain=1.0, end=6.0, noise=0.0, gauge=("x1.00", 1.0)):
     """A results.h5 with the layout of docs/output.md: one gauge and one body's roll, a regular wave at the case's
     frequency, scaled by `gain` and delayed by `delay` seconds."""
     folder.mkdir()
@@ -27,8 +28,10 @@ def write_run(folder, gain=1.0, delay=0.0, roll_gain=1.0, end=6.0, noise=0.0):
         f["case/resolved"] = CASE.to_json()
         f.attrs["status"] = "complete"
         f["gauges/time"] = t
-        f["gauges/x1.00"] = eta.astype(np.float32)
-        f["gauges/x1.00"].attrs["x"] = 1.0
+        name, x = gauge
+        f[f"gauges/{name}"] = eta.astype(np.float32)
+        if x is not None:
+            f[f"gauges/{name}"].attrs["x"] = x
         f["bodies/box/time"] = t
         f["bodies/box/angle"] = angle
     return folder
@@ -71,3 +74,17 @@ def test_runs_without_common_series_are_bad_input(tmp_path, capsys):
     a = write_run(tmp_path / "a")
     assert main(["compare", str(a), str(tmp_path / "missing")]) == 2
     assert "holds no results.h5" in capsys.readouterr().err
+
+
+def test_a_gauge_without_its_position_takes_the_cases(tmp_path, capsys):
+    """Files written before gauges carried the attribute x: the position comes from the run's case by the gauge's
+    name; a gauge the case does not name is bad input (exit 2, the dataset named), not a traceback."""
+    name = CASE.gauge[0].name or "g0"
+    old = write_run(tmp_path / "old", gauge=(name, None))
+    assert read_results(old).gauges[name][0] == CASE.gauge[0].x
+    new = write_run(tmp_path / "new", gauge=(name, CASE.gauge[0].x))
+    agree, _ = compare(old, new, log=lambda *_: None)
+    assert agree
+    unknown = write_run(tmp_path / "unknown", gauge=("elsewhere", None))
+    assert main(["compare", str(unknown), str(new)]) == 2
+    assert "gauges/elsewhere has no position" in capsys.readouterr().err

@@ -45,6 +45,17 @@ class Results:
         return self.status == "complete"
 
 
+def _gauge_x(dataset, name: str, placed: dict[str, float], path: Path) -> float:
+    """A gauge's position: its dataset's attribute x, or (files written before the attribute existed) the case's
+    gauge of that name; a CaseError if neither says."""
+    if "x" in dataset.attrs:
+        return float(dataset.attrs["x"])
+    if name in placed:
+        return float(placed[name])
+    raise CaseError(f"{str(path)!r}: gauges/{name} has no position (no attribute x, and the run's case has no gauge "
+                    f"of that name)")
+
+
 def read_results(folder: str | Path) -> Results:
     """A run folder's results (CaseError if it holds no readable results.h5)."""
     folder = Path(folder)
@@ -56,7 +67,8 @@ def read_results(folder: str | Path) -> Results:
         out = Results(folder, case, str(attrs.get("status", "?")), str(attrs.get("message", "")), attrs, steps)
         if "gauges" in f:
             out.gauge_time = f["gauges/time"][:]
-            out.gauges = {name: (float(f["gauges"][name].attrs["x"]), f["gauges"][name][:].astype(float))
+            placed = {(g.name or f"g{k}"): g.x for k, g in enumerate(case.gauge)}
+            out.gauges = {name: (_gauge_x(f["gauges"][name], name, placed, path), f["gauges"][name][:].astype(float))
                           for name in f["gauges"] if name != "time"}
         if "bodies" in f:
             for name, g in f["bodies"].items():
