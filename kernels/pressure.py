@@ -117,12 +117,20 @@ def matvec(
     z: wp.array(dtype=Any),
 ):
     """z = alpha A x + beta y, (A x)_i = diag_i x_i - sum_j W_ij x_j over the unknown neighbours of row i (the
-    weights may be stored in a narrower type than x: they are float32 values, see mps_warp/pressure.py)."""
+    weights may be stored in a narrower type than x: they are float32 values, see mps_warp/pressure.py). The sum
+    runs as two partial sums, the row's even and odd entries, so that consecutive entries do not wait for each
+    other's addition (a fixed order: the same values on every launch)."""
     i = wp.tid()
-    s = diag[i] * x[i]
-    for m in range(row_count[i]):
-        s -= x.dtype(coef[m, i]) * x[row[m, i]]
-    z[i] = alpha * s + beta * y[i]
+    n = row_count[i]
+    even = x.dtype(0.0)
+    odd = x.dtype(0.0)
+    for k in range(n // 2):
+        m = 2 * k
+        even += x.dtype(coef[m, i]) * x[row[m, i]]
+        odd += x.dtype(coef[m + 1, i]) * x[row[m + 1, i]]
+    if n % 2 == 1:
+        even += x.dtype(coef[n - 1, i]) * x[row[n - 1, i]]
+    z[i] = alpha * (diag[i] * x[i] - (even + odd)) + beta * y[i]
 
 
 @wp.kernel
