@@ -48,18 +48,24 @@ def short_device(r: dict) -> str:
 
 
 def plot(rows: list[dict], path: str) -> None:
-    """One line per scheme across devices (a spacing runs where it fits), the device in each point's label."""
+    """One colour per scheme; a line through each scheme's points on one kind of device (solid on the CPU, dashed on
+    GPUs), so that no line joins a CPU time to a GPU time; the spacing and the device in each point's label."""
     fig, ax = plt.subplots(figsize=(11, 4.8))
     for form in sorted({scheme(r) for r in rows}):
-        g = sorted((r for r in rows if scheme(r) == form), key=lambda r: r["wall_s"])
-        line, = ax.loglog([r["wall_s"] for r in g], [abs(r["h_error_pct"]) for r in g], "-", alpha=0.6,
-                          label=form)
-        for r in g:
-            ax.plot(r["wall_s"], abs(r["h_error_pct"]), "o" if short_device(r) == "CPU" else "s",
-                    color=line.get_color())
-            ax.annotate(f"{r['l0']:g} m, {short_device(r)}", (r["wall_s"], abs(r["h_error_pct"])),
-                        textcoords="offset points", xytext=(4, 4), fontsize=7)
-    ax.set_xlabel("wall time [s] (to the run's simulated end; circles CPU, squares GPU)")
+        colour = None
+        for gpu in (False, True):
+            g = sorted((r for r in rows if scheme(r) == form and (short_device(r) != "CPU") == gpu),
+                       key=lambda r: r["wall_s"])
+            if not g:
+                continue
+            line, = ax.loglog([r["wall_s"] for r in g], [abs(r["h_error_pct"]) for r in g], "--" if gpu else "-",
+                              alpha=0.6, color=colour, label=None if colour else form)
+            colour = line.get_color()
+            for r in g:
+                ax.plot(r["wall_s"], abs(r["h_error_pct"]), "s" if gpu else "o", color=colour)
+                ax.annotate(f"{r['l0']:g} m, {short_device(r)}", (r["wall_s"], abs(r["h_error_pct"])),
+                            textcoords="offset points", xytext=(4, 4), fontsize=7)
+    ax.set_xlabel("wall time [s] (to the run's simulated end; circles and solid lines CPU, squares and dashed lines GPU)")
     ax.set_ylabel("|wave-height error| at x = 1 m [%]")
     ax.set_title("Paper wave tank (T = 0.8 s, H = 29 mm, h = 0.9 m)")
     ax.grid(True, which="both", alpha=0.3)
