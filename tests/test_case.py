@@ -66,6 +66,18 @@ def test_surface_row_without_the_wendland_measure_is_refused():
     check_case(parse_case(MINIMAL, ["ppe.density_surface_row=true", "ppe.density_weight=wendland"]))
 
 
+def test_a_wavemaker_depth_under_one_spacing_is_refused():
+    """Found by the fuzz test (a depth of 3.8e-38 m ended in a ZeroDivisionError): the depth is 0 or within
+    [spacing, tank height]."""
+    from mps_warp.physics.wavemaker import still_water_depth
+
+    for depth in ("3.8e-38", "0.005", "0.3"):
+        with pytest.raises(CaseError, match=r"wavemaker.depth = .* is out of range: allowed 0 .* \[0.01, 0.2\] m"):
+            still_water_depth(parse_case(MINIMAL, [f"wavemaker.depth={depth}"]))
+    assert still_water_depth(parse_case(MINIMAL, ["wavemaker.depth=0.1"])) == 0.1
+    assert still_water_depth(parse_case(MINIMAL, [])) == max(b.y[1] for b in parse_case(MINIMAL, []).fluid)
+
+
 def test_missing_file():
     with pytest.raises(CaseError, match="does not exist"):
         load_case("/nonexistent/case.toml")

@@ -97,7 +97,16 @@ class RegularMotion:
 
 
 def still_water_depth(case) -> float:
-    return case.wavemaker.depth or max(block.y[1] for block in case.fluid)
+    """The water's depth at the paddle: wavemaker.depth, or (0) the top of the fluid blocks. A given depth must lie
+    between one particle spacing and the tank's height (CaseError otherwise: a depth under a spacing holds no
+    particle row, and the wave's formulas divide by k h)."""
+    depth = case.wavemaker.depth
+    if not depth:
+        return max(block.y[1] for block in case.fluid)
+    if not case.spacing <= depth <= case.tank.height:
+        raise CaseError(f"wavemaker.depth = {depth:g} m is out of range: allowed 0 (the top of the fluid blocks) or "
+                        f"[{case.spacing:g}, {case.tank.height:g}] m (particles.spacing to tank.height)")
+    return depth
 
 
 def regular_wave(case) -> PistonWave:
