@@ -234,7 +234,8 @@ SECTIONS: dict[str, tuple[str, list[Key]]] = {
         _k("height", "float", 0.0, "Wave height H (regular).", "m", low=0.0),
         _k("period", "float", 0.0, "Wave period T (regular); 0: from `length`.", "s", low=0.0),
         _k("length", "float", 0.0, "Wave length L (regular), used when period is 0.", "m", low=0.0),
-        _k("depth", "float", 0.0, "Water depth at the paddle; 0: the top of the fluid blocks.", "m", low=0.0),
+        _k("depth", "float", 0.0, "Water depth at the paddle; 0: the top of the fluid blocks; else between "
+           "particles.spacing and tank.height.", "m", low=0.0),
         _k("ramp_periods", "float", 2.0, "Half-cosine ramp of the motion over this many periods.", "", low=0.0),
         _k("phase", "float", 0.0, "Phase added to omega t.", "rad"),
         _k("series", "str", "", "Series: a CSV file of two columns, t [s] and paddle position X [m] (header "
