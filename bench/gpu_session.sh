@@ -6,7 +6,9 @@
 #   bash bench/gpu_session.sh ensemble # many scenes on one GPU: 1-16 paper rolling boxes at once (bench_ensemble.py)
 #   bash bench/gpu_session.sh rao     # the roll-RAO sweep at the paper's resolution (cases/sweeps/roll_rao.toml)
 #   bash bench/gpu_session.sh rao_restart # continue it (after a call's time limit)
-#   bash bench/gpu_session.sh waves   # issue 24's waves at 0.6-1.4 s at the paper's resolution (cases/sweeps/wave_periods.toml)
+#   bash bench/gpu_session.sh waves   # issue 24's waves at 0.6-1.4 s at the paper's resolution (cases/sweeps/wave_periods.toml);
+#                                     # the density candidate: WAVES_OUT=/tmp/waves_row WAVES_SET="--set ppe.density_weight=wendland
+#                                     # --set ppe.density_radius=3.1 --set ppe.density_surface_row=true"
 #   bash bench/gpu_session.sh density # the paper tank 10 s with the density term's Wendland measure (3.1 l0 with the row under the surface, 2.1, 3.1; issue 24;
 #                                     DENSITY_VARIANTS="row:3.1:true" for the first only)
 #   bash bench/gpu_session.sh wheels  # install the .whl folder's wheels (Dask: carry .whl, made with `pip download distributed
@@ -61,12 +63,13 @@ for what in "$@"; do
              mkdir -p /tmp/rao_trim && for m in /tmp/rao/members/*; do [ -f "$m/results.h5" ] && \
                python3 bench/trim_results.py "$m/results.h5" "/tmp/rao_trim/$(basename "$m").h5" --keep-frames 0; done
              tar -czf "$OUT/rao_members.tgz" -C /tmp rao_trim ;;
-    waves|waves_restart)
-             if [ "$what" = waves ]; then args="cases/sweeps/wave_periods.toml --out /tmp/waves"; else args="--restart /tmp/waves"; fi
+    waves|waves_restart)  # WAVES_OUT (default /tmp/waves) and WAVES_SET ("--set KEY=VALUE ...", e.g. the density candidate)
+             w=${WAVES_OUT:-/tmp/waves}; tag=$(basename "$w")
+             if [ "$what" = waves ]; then args="cases/sweeps/wave_periods.toml --out $w ${WAVES_SET:-}"; else args="--restart $w"; fi
              timeout ${WAVES_LIMIT:-540} python3 -m mps_warp sweep $args --device cuda --no-progress 2>&1 | grep -v Warning \
-               | tail -30 | tee -a "$OUT/waves.txt"
-             python3 -m mps_warp report /tmp/waves 2>&1 | grep -v Warning | tee -a "$OUT/waves.txt"
-             cp /tmp/waves/sweep.csv /tmp/waves/wave_periods.csv /tmp/waves/wave_periods.png "$OUT/" 2>/dev/null ;;
+               | tail -30 | tee -a "$OUT/$tag.txt"
+             python3 -m mps_warp report "$w" 2>&1 | grep -v Warning | tee -a "$OUT/$tag.txt"
+             for f in sweep.csv wave_periods.csv wave_periods.png; do cp "$w/$f" "$OUT/${tag}_$f" 2>/dev/null; done ;;
     wheels)  python3 -m pip install -q --no-deps --no-index --target /tmp/site .whl/*.whl 2>&1 | tail -3 | tee -a "$OUT/wheels.txt" ;;
     dask)    timeout 300 python3 -m mps_warp sweep bench/dask_gpu_sweep.toml --device cuda --dask --out /tmp/dask_sweep \
                --no-progress 2>&1 | grep -v Warning | tail -20 | tee -a "$OUT/dask.txt"; cat /tmp/dask_sweep/sweep.csv \
