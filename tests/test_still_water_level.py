@@ -15,7 +15,8 @@ gauge of the case moved into the column (0.06-0.14 m).
 - "wendland_row" (Wendland at 3.1 l0, the row under the surface compared with the lattice's row there,
   ppe.density_surface_row): its gauges' means within 0.1 l0 over the second second; its 90-row strain under 0.1 %.
 Neither option is shipped: at 2.1 l0 the measure damps the deep coarse tank's wave (docs/wave_tank.md); the row
-option keeps it but is not yet measured at the paper's scale."""
+option keeps the paper-scale 0.8 s wave (H200) but lowers the coarse tank's 0.6-1.1 s waves by 3-5 %, and the
+paper-scale wave-period sweep that decides has not run."""
 
 import os
 
