@@ -65,7 +65,8 @@ def plot(rows: list[dict], path: str) -> None:
                 ax.plot(r["wall_s"], abs(r["h_error_pct"]), "s" if gpu else "o", color=colour)
                 ax.annotate(f"{r['l0']:g} m, {short_device(r)}", (r["wall_s"], abs(r["h_error_pct"])),
                             textcoords="offset points", xytext=(4, 4), fontsize=7)
-    ax.set_xlabel("wall time [s] (to the run's simulated end; circles and solid lines CPU, squares and dashed lines GPU)")
+    ax.set_xlabel("wall time [s] (to the run's simulated end; circles and solid lines CPU, squares and dashed lines "
+                  "GPU)")
     ax.set_ylabel("|wave-height error| at x = 1 m [%]")
     ax.set_title("Paper wave tank (T = 0.8 s, H = 29 mm, h = 0.9 m)")
     ax.grid(True, which="both", alpha=0.3)

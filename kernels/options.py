@@ -1,4 +1,5 @@
-"""The module options every kernel module of mps-warp is built with (`wp.set_module_options(MODULE_OPTIONS)` at its top).
+"""The module options every kernel module of mps-warp is built with: `wp.set_module_options(MODULE_OPTIONS)` at
+the top of each.
 
 - enable_backward = False: no adjoint kernels (nothing here is differentiated), so a module compiles in less time.
 - optimization_level = 3: the CPU build at -O3 as the CUDA build already is (Warp's CPU default is -O2). Without
