@@ -51,7 +51,8 @@ run_case() {  # name, case file, time limit, extra --set options. Output under /
 }
 for what in "$@"; do
   case $what in
-    tests) timeout ${TESTS_LIMIT:-560} python3 -m pytest -q -rs -m "${TESTS_MARK:-cuda}" --durations=25 2>&1 | tail -60 | tee "$OUT/pytest_cuda.txt" ;;
+    tests) timeout ${TESTS_LIMIT:-560} python3 -m pytest -v -rs -m "${TESTS_MARK:-cuda}" --durations=25 2>&1 \
+             | grep -v Warning > "$OUT/pytest_cuda_full.txt"; tail -60 "$OUT/pytest_cuda_full.txt" | tee "$OUT/pytest_cuda.txt" ;;
     ensemble) timeout ${ENSEMBLE_LIMIT:-400} python3 bench/bench_ensemble.py --device cuda --case cases/rolling_box.toml \
                --members ${MEMBERS:-1,2,4,8,16} --steps ${STEPS:-100} --warmup 10 --check 2 2>&1 | grep -v Warning \
                | tee -a "$OUT/ensemble.txt" ;;

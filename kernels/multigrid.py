@@ -234,6 +234,10 @@ def level_kernels(S: int, skip_zeros: bool = False, setup: "LevelKernels | None"
         fi = f / nyf
         fj = f - fi * nyf
         acc = r[o + f]
+        if wp.static(skip_zeros):
+            if active[o + f] == 0:  # an identity row (the galerkin kernels' invariant): its one term, the centre's
+                y = smoothed_cell(f, active, r, wd, o, nyf, e, oe, ny, scale)
+                return y + wd[o + f] * (acc - y)
         for dx in range(wp.static(-S), wp.static(S + 1)):
             base = wp.clamp(fi + dx, 0, nxf - 1) * nyf
             for dy in range(wp.static(-S), wp.static(S + 1)):
