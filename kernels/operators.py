@@ -32,8 +32,12 @@ def viscous_acceleration(nb: Neighbourhood, v: wp.array(dtype=wp.vec3), support:
 @wp.kernel
 def velocity_divergence(nb: Neighbourhood, v: wp.array(dtype=wp.vec3), support: Support,
                         div: wp.array(dtype=float)):
-    """<div v>_i = D/n0 sum (v_j - v_i).r_ij/|r_ij|^2 W, support.coefficient = D/n0; every kind contributes."""
+    """<div v>_i = D/n0 sum (v_j - v_i).r_ij/|r_ij|^2 W, support.coefficient = D/n0; every kind contributes.
+    Dummy particles' own divergence is 0 (they have no PPE row, the only reader)."""
     i = wp.tid()
+    if nb.kind[i] == DUMMY:
+        div[i] = 0.0
+        return
     x = nb.x
     xi = x[i]
     vi = v[i]
