@@ -78,46 +78,64 @@ def cell_ranges(keys: wp.array(dtype=wp.int32), n: int, start: wp.array(dtype=wp
         end[c] = k + 1
 
 
-@wp.kernel
-def build_neighbour_list(
-    cells: CellList,
-    x: wp.array(dtype=wp.vec3),
-    radius: float,
-    neighbours: wp.array2d(dtype=wp.int32),
-    count: wp.array(dtype=wp.int32),
-    most: wp.array(dtype=wp.int32),
-):
-    """Lists every j != i with |x_j - x_i| < radius; stores and counts up to neighbours.shape[0] (so a reader
-    never leaves the storage). `most` is the largest true count of the particles over the capacity (build again
-    with room for it), 0 when all fit: only those particles touch it, so the normal build has no contended atomic.
-    Thread k takes particle order[k] (cell-ordered threads read nearby memory)."""
-    tid = wp.tid()
-    i = cells.order[tid]
-    xi = x[i]
-    capacity = neighbours.shape[0]
-    radius2 = radius * radius
-    n = int(0)
-    x_start = world_cell((xi[0] - radius) * cells.inv)
-    x_end = world_cell((xi[0] + radius) * cells.inv)
-    y_start = world_cell((xi[1] - radius) * cells.inv)
-    y_end = world_cell((xi[1] + radius) * cells.inv)
-    y_start = wp.max(y_start, cells.y0)
-    y_end = wp.min(y_end, cells.y0 + cells.ny - 1)
-    x_start = wp.max(x_start, cells.x0)
-    x_end = wp.min(x_end, cells.x0 + cells.nx - 1)
-    for cy in range(y_start, y_end + 1):
-        for cx in range(x_start, x_end + 1):  # cells off the grid hold no particle inside the domain
-            c = stored_cell(cells, cx, cy)
-            for k in range(cells.start[c], cells.end[c]):
-                j = cells.order[k]
-                if j != i:
-                    if wp.length_sq(x[j] - xi) < radius2:
-                        if n < capacity:
-                            neighbours[n, i] = j
-                        n += 1
-    count[i] = wp.min(n, capacity)
-    if n > capacity:
-        wp.atomic_max(most, 0, n)
+def _neighbour_list_kernel(branch_free: bool):
+    """The list's build; branch_free (the CPU's variant, where one thread walks its candidates in turn and the
+    unpredictable distance test's branch cost more than the store): every candidate is stored at slot
+    min(n, capacity) and n counts those within the radius, so each slot below the count ends up holding the same
+    neighbour as the plain variant's conditional store (the spare slot `capacity` takes the rest)."""
+
+    def build_neighbour_list(
+        cells: CellList,
+        x: wp.array(dtype=wp.vec3),
+        radius: float,
+        neighbours: wp.array2d(dtype=wp.int32),
+        count: wp.array(dtype=wp.int32),
+        most: wp.array(dtype=wp.int32),
+    ):
+        """Lists every j != i with |x_j - x_i| < radius; stores and counts up to capacity = neighbours.shape[0] - 1
+        (the last slot is spare: a reader never leaves the storage). `most` is the largest true count of the
+        particles over the capacity (build again with room for it), 0 when all fit: only those particles touch it,
+        so the normal build has no contended atomic. Thread k takes particle order[k] (cell-ordered threads read
+        nearby memory)."""
+        tid = wp.tid()
+        i = cells.order[tid]
+        xi = x[i]
+        capacity = neighbours.shape[0] - 1
+        radius2 = radius * radius
+        n = int(0)
+        x_start = world_cell((xi[0] - radius) * cells.inv)
+        x_end = world_cell((xi[0] + radius) * cells.inv)
+        y_start = world_cell((xi[1] - radius) * cells.inv)
+        y_end = world_cell((xi[1] + radius) * cells.inv)
+        y_start = wp.max(y_start, cells.y0)
+        y_end = wp.min(y_end, cells.y0 + cells.ny - 1)
+        x_start = wp.max(x_start, cells.x0)
+        x_end = wp.min(x_end, cells.x0 + cells.nx - 1)
+        for cy in range(y_start, y_end + 1):
+            for cx in range(x_start, x_end + 1):  # cells off the grid hold no particle inside the domain
+                c = stored_cell(cells, cx, cy)
+                for k in range(cells.start[c], cells.end[c]):
+                    j = cells.order[k]
+                    if wp.static(branch_free):
+                        neighbours[wp.min(n, capacity), i] = j
+                        n += int(j != i) * int(wp.length_sq(x[j] - xi) < radius2)
+                    else:
+                        if j != i:
+                            if wp.length_sq(x[j] - xi) < radius2:
+                                if n < capacity:
+                                    neighbours[n, i] = j
+                                n += 1
+        count[i] = wp.min(n, capacity)
+        if n > capacity:
+            wp.atomic_max(most, 0, n)
+
+    name = "build_neighbour_list_branch_free" if branch_free else "build_neighbour_list"
+    build_neighbour_list.__name__ = build_neighbour_list.__qualname__ = name
+    return wp.kernel(build_neighbour_list)
+
+
+build_neighbour_list = _neighbour_list_kernel(False)
+build_neighbour_list_branch_free = _neighbour_list_kernel(True)
 
 
 @wp.func

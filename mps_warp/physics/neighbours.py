@@ -52,7 +52,10 @@ class NeighbourList(StateOwner):
         self.device = device
         self.cells = self._cell_list(count, lower, upper, device)
         self.count = wp.zeros(count, dtype=wp.int32, device=device)
-        self.neighbours = column_array(max(1, capacity), count, wp.int32, device)
+        self.neighbours = column_array(max(1, capacity) + 1, count, wp.int32, device)  # + the build's spare slot
+        # launch policy: the CPU's build stores every candidate (kernels/neighbours.py), CUDA's only the neighbours
+        device = wp.get_device(device)
+        self._build = nk.build_neighbour_list if device.is_cuda else nk.build_neighbour_list_branch_free
         self.most = wp.zeros(1, dtype=wp.int32, device=device)
         self.grown = 0  # how many times the capacity was raised
         self.built_at = wp.zeros(count, dtype=wp.vec3, device=device)  # the positions of the last build
@@ -76,7 +79,8 @@ class NeighbourList(StateOwner):
 
     @property
     def capacity(self) -> int:
-        return self.neighbours.shape[0]
+        """Neighbours a particle can hold (the storage has one spare slot more, the build's)."""
+        return self.neighbours.shape[0] - 1
 
     def build(self, x: wp.array) -> None:
         """Build the list, growing the capacity (and rebuilding) until every neighbour fits: one host read per
@@ -139,7 +143,7 @@ class NeighbourList(StateOwner):
 
     def _list(self, x: wp.array) -> None:
         self.most.zero_()
-        wp.launch(nk.build_neighbour_list, dim=x.shape[0], device=self.device,
+        wp.launch(self._build, dim=x.shape[0], device=self.device,
                   inputs=[self.cells, x, self.radius], outputs=[self.neighbours, self.count, self.most])
         wp.copy(self.built_at, x)
         wp.launch(nk.count_build, dim=1, device=self.device, inputs=[self.builds, self.stale])
@@ -207,7 +211,7 @@ class NeighbourList(StateOwner):
 
     def grow(self, most: int) -> None:
         """New storage for at least `most` neighbours per particle (then build again)."""
-        self.neighbours = column_array(int(most * 1.25) + 4, self.count.shape[0], wp.int32, self.device)
+        self.neighbours = column_array(int(most * 1.25) + 5, self.count.shape[0], wp.int32, self.device)
         self.grown += 1
         self.invalidate()
 
