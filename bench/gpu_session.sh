@@ -60,7 +60,8 @@ for what in "$@"; do
              if [ "$what" = rao ]; then args="cases/sweeps/roll_rao.toml --out /tmp/rao"; else args="--restart /tmp/rao"; fi
              timeout ${RAO_LIMIT:-540} python3 -m mps_warp sweep $args --device cuda --no-progress 2>&1 | grep -v Warning \
                | tail -30 | tee -a "$OUT/rao.txt"
-             cp /tmp/rao/sweep.csv /tmp/rao/sweep.json "$OUT/" 2>/dev/null
+             python3 -m mps_warp report /tmp/rao 2>&1 | grep -v Warning | tee -a "$OUT/rao.txt"
+             cp /tmp/rao/sweep.csv /tmp/rao/sweep.json /tmp/rao/roll_rao.png "$OUT/" 2>/dev/null
              mkdir -p /tmp/rao_trim && for m in /tmp/rao/members/*; do [ -f "$m/results.h5" ] && \
                python3 bench/trim_results.py "$m/results.h5" "/tmp/rao_trim/$(basename "$m").h5" --keep-frames 0; done
              tar -czf "$OUT/rao_members.tgz" -C /tmp rao_trim ;;
