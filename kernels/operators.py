@@ -2,8 +2,8 @@
 
 import warp as wp
 
-from .codes import (CORRECTION_ALL, CORRECTION_SURFACE, DUMMY, FLUID, GRADIENT_CAPPED, GRADIENT_DIFFERENCE,
-                    GRADIENT_SYMMETRIC, GRADIENT_SYMMETRIC_RELATIVE)
+from .codes import (CORRECTION_ALL, CORRECTION_NONE, CORRECTION_SURFACE, DUMMY, FLUID, GRADIENT_CAPPED,
+                    GRADIENT_DIFFERENCE, GRADIENT_SYMMETRIC, GRADIENT_SYMMETRIC_RELATIVE)
 from .neighbours import Neighbourhood
 from .weight import Support, weight
 from .options import MODULE_OPTIONS
@@ -106,6 +106,7 @@ def pressure_gradient(nb: Neighbourhood, p: wp.array(dtype=float), surface: wp.a
             p_ref = p[i] - 2.0 * p_min
     s = wp.vec3(0.0)
     c = wp.mat33(0.0)
+    corrected = scheme.corrected
     for m in range(count[i]):
         j = neighbours[m, i]
         if kind[j] == DUMMY and dummies_have_pressure == 0:
@@ -117,9 +118,9 @@ def pressure_gradient(nb: Neighbourhood, p: wp.array(dtype=float), surface: wp.a
             if form == GRADIENT_DIFFERENCE and kind[j] != FLUID and p[j] <= 0.0:
                 continue  # a dry wall (P = 0 above the water) would pull the fluid in
             s += (p[j] + p_ref) / (d * d) * w * r
-            c += wp.outer(r, r) * (w / (d * d))
+            if corrected != CORRECTION_NONE:  # C is read only by the correction
+                c += wp.outer(r, r) * (w / (d * d))
     grad[i] = support.coefficient * s
-    corrected = scheme.corrected
     if corrected == CORRECTION_ALL or (corrected == CORRECTION_SURFACE and surface[i] == 1):
         if c[2, 2] == 0.0:
             c[2, 2] = 1.0  # 2D: the plane's normal
