@@ -26,7 +26,7 @@
 #   bash bench/gpu_session.sh wave    # the paper-scale wave tank to 10 s
 #   bash bench/gpu_session.sh rolling # the paper-scale rolling box to 10 s
 #   bash bench/gpu_session.sh decay   # the paper-scale roll decay (5 s)
-#   bash bench/gpu_session.sh spread  # the 10 s rolling box's round-off spread (SPREAD_VARIANTS="name:key=value ...",
+#   bash bench/gpu_session.sh spread  # the 10 s rolling box's round-off spread (SPREAD_VARIANTS="name:key=value[,key=value] ...",
 #                                     # default two tolerances and a reordering), each against the plain reference
 #   bash bench/gpu_session.sh flume   # resolution study of the short flume (h = 0.3 m), l0 = 0.01 / 0.005 / 0.0025 m
 #   bash bench/gpu_session.sh capped  # the paper-scale wave tank to 10 s with mps.gradient = capped
@@ -125,8 +125,8 @@ for what in "$@"; do
              # plain reference (docs/data/rolling_box_plain_h200_results.h5, dt 0.4 ms, H200) and reported
              mkdir -p /tmp/plain && cp docs/data/rolling_box_plain_h200_results.h5 /tmp/plain/results.h5
              for v in ${SPREAD_VARIANTS:-tol0.9:ppe.tolerance=0.9e-5 tol1.1:ppe.tolerance=1.1e-5 reorder:particles.reorder_every=50}; do
-               name=${v%%:*}; set_opt=${v#*:}
-               run_case "rolling_$name" cases/rolling_box.toml ${SPREAD_LIMIT:-150} "--set $set_opt"
+               name=${v%%:*}; set_opt="--set ${v#*:}"; set_opt=${set_opt//,/ --set }  # keys joined by commas
+               run_case "rolling_$name" cases/rolling_box.toml ${SPREAD_LIMIT:-150} "$set_opt"
                python3 -m mps_warp compare /tmp/plain "/tmp/runs/rolling_$name" 2>&1 | grep -v Warning | tee -a "$OUT/spread.txt"
                python3 -m mps_warp report "/tmp/runs/rolling_$name" 2>&1 | grep "body box" | tee -a "$OUT/spread.txt"
              done ;;
