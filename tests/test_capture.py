@@ -37,7 +37,7 @@ def test_outgrown_neighbour_list_retakes_the_step(device):
     case = load_case(ROLLING, COARSE)
     plain = Solver(case, device)
     small = Solver(case, device)
-    small.nlist.neighbours = column_array(4, small.state.count, wp.int32, small.device)  # far too few
+    small.nlist.neighbours = column_array(4 + 1, small.state.count, wp.int32, small.device)  # 4 (+ spare): far too few
     _assert_same(_run(plain, 6), _run(small, 6))
     assert small.nlist.grown == 1 and plain.nlist.grown == 0
     assert small.nlist.capacity >= small.nlist.count.numpy().max()

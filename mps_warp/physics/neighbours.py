@@ -1,7 +1,8 @@
 """Neighbour list: a sorted cell list's query (kernels/neighbours.py), kept from step to step, stored as
 fixed-capacity columns.
 
-`neighbours[m, i]` is the m-th neighbour of particle i, `count[i]` how many there are. The capacity
+`neighbours[m, i]` is the m-th neighbour of particle i, `count[i]` how many there are (the storage has one slot more
+than the capacity: the CPU's build stores every candidate and leaves the extra ones there). The capacity
 grows when a particle has more neighbours than fit (the build, or the solver's step, is then repeated),
 so no neighbour is ever dropped. The list holds every pair within radius = (kernel radius + skin) where it was built;
 `update` builds it again only when a particle could have moved, with the step's reach, half the skin (times
