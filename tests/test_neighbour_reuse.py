@@ -113,3 +113,33 @@ def test_outrun_needs_two_moves_that_add_up_to_the_skin(device):
     x[fluid[200], 1] += 0.45 * skin
     nl.check(wp.array(x, dtype=wp.vec3, device=s.device), 1)
     assert nl.outrun(nl.hits.numpy()) and nl.hits.numpy()[1] == 2
+
+
+def test_both_list_builds_store_the_same_neighbours_in_the_same_order(device):
+    """The CPU's build (every candidate stored, kernels/neighbours.py `branch_free`) and CUDA's (only the neighbours
+    stored) give the same counts and the same neighbours in the same order, with room and when a particle has more
+    neighbours than the capacity (then the first `capacity` of them, and `most` the true largest count)."""
+    from mps_warp.kernels import neighbours as nk
+    from mps_warp.physics.neighbours import column_array
+
+    s = Solver(load_case(os.path.join(CASES, "dam_break.toml"), DAM), device)
+    for _ in range(20):
+        s.step()
+    nl, x = s.nlist, s.state.x
+    nl._grid(x)
+    n = x.shape[0]
+    truth = np.bincount([i for i, _ in pairs_within(x.numpy(), nl.radius)], minlength=n)
+    for capacity in (5, int(truth.max()) + 3):
+        out = []
+        for kernel in (nk.build_neighbour_list, nk.build_neighbour_list_branch_free):
+            nb = column_array(capacity + 1, n, wp.int32, s.device)
+            count = wp.zeros(n, dtype=wp.int32, device=s.device)
+            most = wp.zeros(1, dtype=wp.int32, device=s.device)
+            wp.launch(kernel, dim=n, device=s.device, inputs=[nl.cells, x, nl.radius], outputs=[nb, count, most])
+            out.append((nb.numpy(), count.numpy(), int(most.numpy()[0])))
+        (nb_a, count_a, most_a), (nb_b, count_b, most_b) = out
+        np.testing.assert_array_equal(count_a, np.minimum(truth, capacity))
+        np.testing.assert_array_equal(count_b, count_a)
+        assert most_a == most_b == (int(truth.max()) if truth.max() > capacity else 0)
+        for i in range(n):
+            np.testing.assert_array_equal(nb_b[: count_a[i], i], nb_a[: count_a[i], i])
