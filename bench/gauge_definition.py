@@ -57,13 +57,9 @@ def main() -> None:
     samples = {(g, v): [] for g in gauges for v in VARIANTS + ["interpolated"]}
     times = []
     started = time.perf_counter()
-    while sim.time < case.time.end - 1e-9:
-        for _ in range(args.every):
-            if sim.time >= case.time.end - 1e-9:
-                break
-            sim.step()
+    for t in sim.samples(args.every):
         xs, n = solver.state.x.numpy(), solver.state.n.numpy()
-        times.append(sim.time)
+        times.append(t)
         for g in gauges:
             for half, floor in VARIANTS:
                 samples[(g, (half, floor))].append(top(xs, fluid & (n >= floor * n0), g, half * l0) + 0.5 * l0 - h)

@@ -71,12 +71,7 @@ def main() -> None:
     fluid = kind == 0
     times, force, speed, face_p, eta = [], [], [], [], []
     started = time.perf_counter()
-    while sim.time < case.time.end - 1e-9:
-        for _ in range(args.every):
-            if sim.time >= case.time.end - 1e-9:
-                break
-            sim.step()
-        t = sim.time
+    for t in sim.samples(args.every):
         pr = solver.state.p.numpy()
         times.append(t)
         force.append(float(pr[face].sum() * l0))

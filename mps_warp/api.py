@@ -11,6 +11,8 @@
     sim = mw.Simulation(case, device="cpu")                               # or step it yourself
     while sim.time < 0.5:
         info = sim.step()                                                 # one step's diagnostics
+    for t in sim.samples(every=10):                                       # or to its end, reading every 10th
+        ...
     sim.fields()["p"]                                                     # particle fields, in the initial order
 
     rows = mw.sweep("cases/sweeps/roll_rao_coarse.toml", out="runs/rao")  # a sweep: its table's rows
@@ -87,6 +89,19 @@ class Simulation:
         while self.solver.time < end - 1e-9 * max(end, 1e-30):
             rows.append(self.solver.step())
         return rows
+
+    def samples(self, every: int = 1):
+        """Steps to the case's end, yielding the time after every `every` steps and after the last: a loop body
+        reads the state there (`fields()`, or `solver.state`'s arrays)."""
+        if every < 1:
+            raise ValueError(f"every must be >= 1, got {every}")
+        end = self.solver.case.time.end
+        while self.solver.time < end - 1e-9 * max(end, 1e-30):
+            for _ in range(every):
+                self.solver.step()
+                if self.solver.time >= end - 1e-9 * max(end, 1e-30):
+                    break
+            yield self.solver.time
 
     def fields(self) -> dict[str, np.ndarray]:
         """Host copies of the particle fields (x, v, p, n, surface, kind, id) in the initial particle order."""

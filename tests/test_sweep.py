@@ -154,6 +154,11 @@ def test_the_python_api(tmp_path):
     sim = mw.Simulation(changed)
     sim.advance(0.01)
     np.testing.assert_array_equal(sim.fields()["x"], _final_x(tmp_path / "run"))
+    sampled = mw.Simulation(changed)
+    times = list(sampled.samples(every=3))
+    steps = result.summary.steps
+    assert len(times) == -(-steps // 3) and times[-1] == sampled.time and sampled.step_count == steps
+    np.testing.assert_array_equal(sampled.fields()["x"], _final_x(tmp_path / "run"))
     with pytest.raises(mw.CaseError, match="unknown key"):
         mw.override(case, {"physics.viscosty": 1.0})
 
