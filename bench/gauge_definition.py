@@ -26,6 +26,7 @@ import numpy as np
 import mps_warp as mw
 from mps_warp.analysis.signals import harmonic
 from mps_warp.physics.wavemaker import regular_wave
+from mps_warp.scene.particles import FLUID
 
 ROOT = Path(__file__).resolve().parents[1]
 VARIANTS = [(1.0, 0.5), (1.0, 0.0), (0.5, 0.5), (0.5, 0.0), (1.0, 0.3), (1.5, 0.5)]  # (half-width l0, floor n0)
@@ -53,7 +54,7 @@ def main() -> None:
     wave = regular_wave(case)
     l0, h = case.spacing, wave.depth
     n0 = solver.lattice.n0
-    fluid = solver.state.kind.numpy() == 0
+    fluid = solver.state.kind.numpy() == FLUID
     samples = {(g, v): [] for g in gauges for v in VARIANTS + ["interpolated"]}
     times = []
     started = time.perf_counter()

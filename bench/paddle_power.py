@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import tempfile
 import time
 from pathlib import Path
 
@@ -31,10 +30,9 @@ import numpy as np
 import mps_warp as mw
 from mps_warp.analysis.signals import harmonic
 from mps_warp.physics.wavemaker import regular_wave
-from mps_warp.scene.particles import PISTON
+from mps_warp.scene.particles import FLUID, PISTON, WALL
 
 ROOT = Path(__file__).resolve().parents[1]
-WALL = 1
 
 
 def main() -> None:
@@ -68,7 +66,7 @@ def main() -> None:
           f"(x = {face_x:.4f} m at rest), depth {h} m, H = {wave.height} m, T = {wave.period} s, stroke "
           f"{1000 * wave.stroke:.2f} mm, kh = {k * h:.2f}")
 
-    fluid = kind == 0
+    fluid = kind == FLUID
     times, force, speed, face_p, eta = [], [], [], [], []
     started = time.perf_counter()
     for t in sim.samples(args.every):
@@ -108,7 +106,7 @@ def main() -> None:
     print("face dynamic pressure, first harmonic amplitude over rho g H / 2 (depth below the still level: ratio):")
     print("  " + ", ".join(f"{h - y[m]:.2f} m: {amp[m] / (rho * g * wave.height / 2):.3f}" for m in order[:: max(
         1, len(order) // 12)]))
-    # the force's first harmonic against the complete linear solution's (the wavemaker's added mass and radiation)
+    # the force's first harmonic and its phase after the paddle's speed (radiation in phase, added mass at 90 deg)
     f1 = harmonic(t[window], force[window], omega)
     u1 = harmonic(t[window], speed[window], omega)
     print(f"face force first harmonic {abs(f1):.3f} N/m; its phase after the paddle velocity's "

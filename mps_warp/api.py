@@ -86,9 +86,13 @@ class Simulation:
         """Steps until the simulated time reaches `until` (or the case's end time); their diagnostics."""
         end = min(until, self.solver.case.time.end)
         rows = []
-        while self.solver.time < end - 1e-9 * max(end, 1e-30):
+        while self._before(end):
             rows.append(self.solver.step())
         return rows
+
+    def _before(self, end: float) -> bool:
+        """The clock is short of `end` by more than round-off."""
+        return self.solver.time < end - 1e-9 * max(end, 1e-30)
 
     def samples(self, every: int = 1):
         """Steps to the case's end, yielding the time after every `every` steps and after the last: a loop body
@@ -96,10 +100,10 @@ class Simulation:
         if every < 1:
             raise ValueError(f"every must be >= 1, got {every}")
         end = self.solver.case.time.end
-        while self.solver.time < end - 1e-9 * max(end, 1e-30):
+        while self._before(end):
             for _ in range(every):
                 self.solver.step()
-                if self.solver.time >= end - 1e-9 * max(end, 1e-30):
+                if not self._before(end):
                     break
             yield self.solver.time
 
