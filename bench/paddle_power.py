@@ -92,11 +92,13 @@ def main() -> None:
     print(f"steps sampled every {args.every}: {len(t):,} samples, {wall:.0f} s wall; window {t[window][0]:.3f}-"
           f"{t[window][-1]:.3f} s ({periods} periods)")
     print(f"paddle power: mean {mean_power:.4f} W/m; linear theory's flux for H = {wave.height} m: "
-          f"{flux_theory:.4f} W/m ({100 * (mean_power / flux_theory - 1):+.1f} %); as a height, sqrt(power / theory's) H = "
+          f"{flux_theory:.4f} W/m ({100 * (mean_power / flux_theory - 1):+.1f} %); as a height, "
+          f"sqrt(power / theory's) H = "
           f"{1000 * wave.height * math.sqrt(max(mean_power, 0) / flux_theory):.2f} mm")
     h1 = 2 * abs(harmonic(t[window], eta[window], omega))
     print(f"the wave at x = {args.gauge} m: first harmonic H1 = {1000 * h1:.2f} mm "
-          f"({100 * (h1 / wave.height - 1):+.1f} % of theory's), its flux {rho * g * h1 ** 2 / 8 * cg:.4f} W/m ({100 * ((h1 / wave.height) ** 2 - 1):+.1f} %)")
+          f"({100 * (h1 / wave.height - 1):+.1f} % of theory's), its flux {rho * g * h1 ** 2 / 8 * cg:.4f} W/m "
+          f"({100 * ((h1 / wave.height) ** 2 - 1):+.1f} %)")
     # the face's dynamic pressure: first harmonic of p - rho g (h - y) at each particle, against theory's
     # rho g (H/2) (the progressive part; the near field adds its own at the face, so this is a rough check)
     y = x0[face, 1]
