@@ -104,33 +104,53 @@ def source(
     b[i] = b.dtype(-s / laplacian_coefficient)
 
 
-@wp.kernel
-def matvec(
-    row: wp.array2d(dtype=wp.int32),
-    row_count: wp.array(dtype=wp.int32),
-    coef: wp.array2d(dtype=Any),
-    diag: wp.array(dtype=Any),
-    x: wp.array(dtype=Any),
-    y: wp.array(dtype=Any),
-    alpha: Any,
-    beta: Any,
-    z: wp.array(dtype=Any),
-):
-    """z = alpha A x + beta y, (A x)_i = diag_i x_i - sum_j W_ij x_j over the unknown neighbours of row i (the
-    weights may be stored in a narrower type than x: they are float32 values, see mps_warp/pressure.py). The sum
-    runs as two partial sums, the row's even and odd entries, so that consecutive entries do not wait for each
-    other's addition (a fixed order: the same values on every launch)."""
-    i = wp.tid()
-    n = row_count[i]
-    even = x.dtype(0.0)
-    odd = x.dtype(0.0)
-    for k in range(n // 2):
-        m = 2 * k
-        even += x.dtype(coef[m, i]) * x[row[m, i]]
-        odd += x.dtype(coef[m + 1, i]) * x[row[m + 1, i]]
-    if n % 2 == 1:
-        even += x.dtype(coef[n - 1, i]) * x[row[n - 1, i]]
-    z[i] = alpha * (diag[i] * x[i] - (even + odd)) + beta * y[i]
+def _matvec_kernel(rows_contiguous: bool):
+    """The PPE matvec for one layout of `assemble`'s columns, read flat (mps_warp/physics/neighbours.py
+    `flat_view`): rows_contiguous (the CPU's layout, where one thread walks its row) puts entry m of row i at
+    i stride + m; otherwise (CUDA's, where consecutive threads read consecutive addresses) at m stride + i. The
+    unit stride known when the kernel is built made the CPU's matvec a quarter faster than a two-dimensional index
+    (bench/NOTES.md)."""
+
+    def matvec(
+        row: wp.array(dtype=wp.int32),
+        row_count: wp.array(dtype=wp.int32),
+        coef: wp.array(dtype=Any),
+        stride: int,
+        diag: wp.array(dtype=Any),
+        x: wp.array(dtype=Any),
+        y: wp.array(dtype=Any),
+        alpha: Any,
+        beta: Any,
+        z: wp.array(dtype=Any),
+    ):
+        """z = alpha A x + beta y, (A x)_i = diag_i x_i - sum_j W_ij x_j over the unknown neighbours of row i (the
+        weights may be stored in a narrower type than x: they are float32 values, see mps_warp/pressure.py). The sum
+        runs as two partial sums, the row's even and odd entries, so that consecutive entries do not wait for each
+        other's addition (a fixed order: the same values on every launch and in either layout)."""
+        i = wp.tid()
+        n = row_count[i]
+        first = i
+        step = stride
+        if wp.static(rows_contiguous):
+            first = i * stride
+            step = 1
+        even = x.dtype(0.0)
+        odd = x.dtype(0.0)
+        for k in range(n // 2):
+            m = first + 2 * k * step
+            even += x.dtype(coef[m]) * x[row[m]]
+            odd += x.dtype(coef[m + step]) * x[row[m + step]]
+        if n % 2 == 1:
+            m = first + (n - 1) * step
+            even += x.dtype(coef[m]) * x[row[m]]
+        z[i] = alpha * (diag[i] * x[i] - (even + odd)) + beta * y[i]
+
+    matvec.__name__ = matvec.__qualname__ = "matvec_rows" if rows_contiguous else "matvec"
+    return wp.kernel(matvec)
+
+
+matvec = _matvec_kernel(False)
+matvec_rows = _matvec_kernel(True)
 
 
 @wp.kernel

@@ -12,7 +12,8 @@ from support import inverse_diagonal as pk_jacobi
 
 
 class CSROperator:
-    """A scipy CSR matrix as the (row, coef, diag) arrays the PPE matvec kernel reads."""
+    """A scipy CSR matrix as the (row, coef, diag) arrays the PPE matvec kernel reads (the columns m-major, read
+    flat: entry m of row i at m n + i)."""
 
     def __init__(self, A: sp.csr_matrix, device, dtype):
         n = A.shape[0]
@@ -28,14 +29,15 @@ class CSROperator:
             row[: len(cols), i] = cols
             coef[: len(cols), i] = -vals  # matvec subtracts coef * x_j
         self.device = device
-        self.row = wp.array(row, dtype=wp.int32, device=device)
-        self.coef = wp.array(coef, dtype=dtype, device=device)
+        self.n = n
+        self.row = wp.array(row.ravel(), dtype=wp.int32, device=device)
+        self.coef = wp.array(coef.ravel(), dtype=dtype, device=device)
         self.count = wp.array(count, dtype=wp.int32, device=device)
         self.diag = wp.array(A.diagonal(), dtype=dtype, device=device)
 
     def matvec(self, x, y, z, alpha, beta):
-        wp.launch(pk.matvec, x.shape[0], inputs=[self.row, self.count, self.coef, self.diag, x, y, alpha, beta, z],
-                  device=self.device)
+        wp.launch(pk.matvec, x.shape[0], inputs=[self.row, self.count, self.coef, self.n, self.diag, x, y, alpha, beta,
+                                                 z], device=self.device)
 
 
 def laplacian_2d(n, dirichlet_fraction=0.1, seed=0):

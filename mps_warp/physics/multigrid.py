@@ -48,7 +48,6 @@ import numpy as np
 import warp as wp
 
 from ..kernels import multigrid as mk
-from ..kernels import pressure as pk
 from ..runtime.state import Field
 
 
@@ -176,7 +175,8 @@ class Multigrid:
     # -- setup, once per assembled operator ---------------------------------------------------------
     def setup(self, operator, x: wp.array, kind: wp.array, surface: wp.array) -> None:
         """Aggregate the unknowns by position and, when due (`rebuild_every`), build the coarse operators of
-        `operator` (row, row_count, coef, diag as assembled by kernels/pressure.py, and its matvec). Capturable."""
+        `operator` (row, row_count, coef, diag as assembled by kernels/pressure.py; `matvec(x, y, z, alpha, beta,
+        record=True)` returning the recorded launch; `operator_arrays()`, the arrays that launch reads). Capturable."""
         self._operator = operator
         n, d, L1 = self.count, self.device, self.levels[0]
         wp.launch(mk.assign_cells, dim=n, device=d,
@@ -230,7 +230,7 @@ class Multigrid:
         policy: the cycle's launches are recorded once per (r, z, operator arrays) and replayed (a recorded launch
         costs 4 us on the CPU against 41 us for wp.launch, warp 1.19.0)."""
         A = self._operator
-        key = tuple(a.ptr for a in (r, z, A.row, A.row_count, A.coef, A.diag))
+        key = tuple(a.ptr for a in (r, z, *A.operator_arrays()))
         if self._commands is None or self._commands_key != key:
             self._commands = self._record(r, z)
             self._commands_key = key
@@ -248,7 +248,7 @@ class Multigrid:
         L1 = levels[0]
         one = self.dtype(1.0)
         launch(mk.scale_by, n, [self.wd, r, z])
-        launch(pk.matvec, n, [A.row, A.row_count, A.coef, A.diag, z, r, -one, one, self.t])  # t = r - A z
+        out.append(A.matvec(z, r, self.t, -one, one, record=True))  # t = r - A z
         launch(mk.restrict_particles, L1.cells, [self.order, self.start, self.end, self.t, L1.r])
         last = len(levels) - 1
         tail = last if self.tail is None else self.tail  # the levels from `tail` down: one launch (or the coarsest)
@@ -269,6 +269,6 @@ class Multigrid:
             launch(up_cells, fine.cells, [fine.flat, fine.active, fine.wd, fine.nx, fine.ny, coarse.z, coarse.ny,
                                           c, fine.r, fine.z])
         launch(mk.prolong_particles, n, [self.cell_of, L1.z, c, z])
-        launch(pk.matvec, n, [A.row, A.row_count, A.coef, A.diag, z, r, -one, one, self.t])
+        out.append(A.matvec(z, r, self.t, -one, one, record=True))
         launch(mk.add_scaled, n, [self.wd, self.t, z])
         return out

@@ -41,6 +41,17 @@ def column_array(capacity: int, count: int, dtype, device) -> wp.array:
     return wp.zeros((count, capacity), dtype=dtype, device=device).transpose()
 
 
+def flat_view(columns: wp.array) -> tuple[wp.array, int, int]:
+    """A `column_array` as one flat array over the same memory and its strides in elements: entry [m, i] is
+    flat[m * stride_m + i * stride_i]. A kernel that walks a row reads it so on every device; on the CPU the flat
+    index made the PPE matvec a quarter faster than the two-dimensional one (bench/NOTES.md). The caller keeps
+    `columns` alive (the view does not own the memory)."""
+    size = wp.types.type_size_in_bytes(columns.dtype)
+    flat = wp.array(ptr=columns.ptr, shape=(columns.shape[0] * columns.shape[1],), dtype=columns.dtype,
+                    device=columns.device)
+    return flat, columns.strides[0] // size, columns.strides[1] // size
+
+
 class NeighbourList(StateOwner):
     def __init__(self, count: int, radius: float, capacity: int, lower: np.ndarray, upper: np.ndarray, device,
                  skin: float = 0.0, reuse: bool = True, spacing: float = 1.0):

@@ -19,7 +19,7 @@ from ..runtime.state import Field, ParticleState, StateOwner
 from ..scene.lattice import LatticeConstants
 from .cg import ConjugateGradient, SolveResult
 from .multigrid import Multigrid
-from .neighbours import NeighbourList, column_array
+from .neighbours import NeighbourList, column_array, flat_view
 from .schemes import support
 
 PRECISIONS = {"float64": wp.float64, "float32": wp.float32}
@@ -53,8 +53,7 @@ class PressureSolver(StateOwner):
         self.x = wp.zeros(count, dtype=self.dtype, device=device)
         self.diag = wp.ones(count, dtype=self.dtype, device=device)
         self.row_count = wp.zeros(count, dtype=wp.int32, device=device)
-        self.row = column_array(1, count, wp.int32, device)
-        self.coef = column_array(1, count, COEF_DTYPE, device)
+        self._columns(1, count)
         self.cg = ConjugateGradient(count, self.dtype, device, ppe.tolerance, ppe.max_iterations)
         self.spacing = case.spacing
         self.multigrid: Multigrid | None = None
@@ -77,10 +76,24 @@ class PressureSolver(StateOwner):
             return {}
         return self.multigrid.fields()
 
-    # -- the linear operator seen by CG -------------------------------------------------------------
-    def matvec(self, x, y, z, alpha, beta) -> None:
-        wp.launch(pk.matvec, dim=x.shape[0], device=self.device,
-                  inputs=[self.row, self.row_count, self.coef, self.diag, x, y, alpha, beta, z])
+    def _columns(self, capacity: int, count: int) -> None:
+        """The operator's rows (row, coef: [m, i], an entry a neighbour-list slot) and their flat views."""
+        self.row = column_array(capacity, count, wp.int32, self.device)
+        self.coef = column_array(capacity, count, COEF_DTYPE, self.device)
+        (self._row_flat, stride_m, stride_i), (self._coef_flat, *_) = map(flat_view, (self.row, self.coef))
+        # one of the two strides is 1 (column_array's layout): the kernel built for it knows so
+        self._matvec, self._stride = (pk.matvec_rows, stride_i) if stride_m == 1 else (pk.matvec, stride_m)
+
+    # -- the linear operator seen by CG and the multigrid ---------------------------------------------
+    def matvec(self, x, y, z, alpha, beta, record: bool = False):
+        """z = alpha A x + beta y; record=True returns the launch recorded (wp.Launch) instead of launching it."""
+        return wp.launch(self._matvec, dim=x.shape[0], device=self.device, record_cmd=record,
+                         inputs=[self._row_flat, self.row_count, self._coef_flat, self._stride, self.diag, x, y, alpha,
+                                 beta, z])
+
+    def operator_arrays(self) -> tuple:
+        """The arrays `matvec` reads: a recorded matvec stays valid while these are the same arrays."""
+        return self.row, self.row_count, self.coef, self.diag
 
     # -- stages -------------------------------------------------------------------------------------
     def assemble(self, state: ParticleState, nlist: NeighbourList, div: wp.array, n_term: wp.array,
@@ -90,8 +103,7 @@ class PressureSolver(StateOwner):
         the lattice's n0_density_term; clock = (values, slot) where the kernels read the step dt (kernels/codes.py
         step_dt)."""
         if self.coef.shape[0] != nlist.capacity:
-            self.row = column_array(nlist.capacity, state.count, wp.int32, self.device)
-            self.coef = column_array(nlist.capacity, state.count, COEF_DTYPE, self.device)
+            self._columns(nlist.capacity, state.count)
         L = self.lattice
         wp.launch(pk.assemble, dim=state.count, device=self.device,
                   inputs=[nlist.view(state.x, state.kind), state.surface, self.support, L.n0_laplacian, self.air],
