@@ -327,6 +327,33 @@ def test_decay_figures_ignore_the_noise_after_the_decay():
     assert d.extrema[-1, 0] < 2.5
 
 
+
+def test_decay_stops_when_the_radiated_waves_are_back():
+    """cases/roll_decay.toml (the box's sides 1.35 m from the 3 m tank's end walls, 0.9 m of water): its radiated
+    waves are back after 2 x 1.35 m at linear theory's group velocity (0.725 m/s in deep water at 0.93 s); a decay
+    whose swing grows again after that (as the paper-scale run's did after 3.3 s, H200) gives the figures of its
+    part before."""
+    from mps_warp.analysis.body_report import decay_figures, decay_in_tank, radiation_return
+
+    case = load_case(os.path.join(CASES, "roll_decay.toml"))
+    back = radiation_return(case, "box", 0.93)
+    assert back.distance == pytest.approx(2.7) and back.reflector == "end wall"
+    assert back.speed == pytest.approx(9.8 / (2 * 2 * np.pi / 0.93), rel=0.01)  # deep water: g / (2 omega)
+    t = np.linspace(0.0, 5.0, 12501)
+    period, decrement = 0.93, 0.35
+    omega = 2 * np.pi / period
+    angle = np.radians(15.0) * np.exp(-decrement / period * t) * np.cos(omega * t)
+    late = t > back.time
+    angle[late] += np.radians(3.0) * (t[late] - back.time) * np.sin(2 * np.pi * (t[late] - back.time) / 1.0)
+    d, seen = decay_in_tank(t, angle, case, "box")
+    assert seen is not None and seen.time == pytest.approx(back.time, rel=0.05)
+    assert d.extrema[-1, 0] <= seen.time
+    assert d.period == pytest.approx(period, rel=5e-3) and d.decrement == pytest.approx(decrement, rel=0.03)
+    whole = decay_figures(t, angle)
+    assert whole.period > 1.02 * period  # the whole run's figures carry the tank's waves
+    d, seen = decay_in_tank(t[t < 3.0], angle[t < 3.0], case, "box")  # a run that ends before they are back
+    assert seen is None and d.period == pytest.approx(period, rel=5e-3)
+
 TWO_BODIES = """
 [case]
 name = "two_boxes"

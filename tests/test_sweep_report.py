@@ -56,6 +56,32 @@ def test_a_period_sweeps_report_against_theory(tmp_path, capsys):
     assert (tmp_path / "roll_rao.png").stat().st_size > 10_000
 
 
+
+def test_members_without_a_steady_window_are_flagged_and_left_out(tmp_path, capsys):
+    """Four members; the 1.2 and 1.4 s ones had no two whole periods before the beach's reflection (steady_periods
+    0 and 1): the report names them, and the peak and the off-resonance average come from the other two."""
+    table = read_theory(THEORY)
+    periods = [0.6, 0.9, 1.2, 1.4]
+    exact = np.interp(periods, table["period_s"], table["rao_per_wave_slope"])
+    measured = exact * np.array([1.1, 0.5, 3.0, 0.2])  # the unsteady two far off
+    steady = [6.0, 2.0, 0.0, 1.0]
+    text = ('[sweep]\nname = "t"\nbase = "x.toml"\n[vary]\n"wavemaker.period" = [0.6, 0.9, 1.2, 1.4]\n'
+            f'[report]\nnatural_period = 0.93\ntheory = "{THEORY}"\n')
+    members = [{"index": k, "values": {"wavemaker.period": t}, "folder": f"{k:03d}", "overrides": [],
+                "end_time": 8.0} for k, t in enumerate(periods)]
+    (tmp_path / "sweep.json").write_text(json.dumps({"name": "t", "path": str(tmp_path / "s.toml"), "text": text,
+                                                     "members": members, "options": {}}))
+    rows = {k: {"index": k, "folder": f"members/{k:03d}", "wavemaker.period": t, "status": "complete",
+                "message": "", "wall_time_s": 1.0, "box.roll_per_slope": r, "box.steady_periods": n}
+            for k, (t, r, n) in enumerate(zip(periods, measured, steady))}
+    write_table(tmp_path, ["wavemaker.period"], rows)
+    f = sweep_report(tmp_path)["bodies"]["box"]
+    assert list(f["steady"]) == [True, True, False, False]
+    assert f["off_resonance_error"] == pytest.approx(0.1, rel=1e-6)  # 0.6 s only (0.9 s is near resonance)
+    assert f["peak_ratio"] == pytest.approx(measured[:2].max() / table["rao_per_wave_slope"].max())
+    said = capsys.readouterr().out
+    assert "NOT STEADY" in said and "1.2 s (0)" in said and "1.4 s (1)" in said
+
 def test_a_wave_period_sweeps_report_against_linear_theory(tmp_path, monkeypatch, capsys):
     """Two members of the coarse tank with its seven gauges, exact linear waves written by hand: at 0.8 s the
     incident wave alone, 2 % low (before the reflection: every gauge's window); at 1.4 s the incident wave 4 % low

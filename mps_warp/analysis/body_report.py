@@ -1,7 +1,8 @@
 """Floating-body report (part of `mps-warp report RUN_DIR`).
 
 Roll decay (no wavemaker): the damped period and the logarithmic decrement from the turning points of the
-angle (`decay_figures`); a PNG of the angle against time.
+angle (`decay_figures`), up to the return of the body's own radiated waves from the tank's walls or beach
+(`decay_in_tank`); a PNG of the angle against time.
 In waves (a regular wavemaker): the roll angle and the buoyancy restoring moment M_B (the pressure torque
 about the centre of gravity) phase-averaged over the whole wave periods of the steady window at the body
 (opening when the ramped wave has reached it, t_ramp + x / c_g + T, closing at the first reflection from the
@@ -18,7 +19,9 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from ..physics.wavemaker import regular_wave
+from ..physics.wavemaker import regular_wave, still_water_depth
+from ..physics.waves import group_velocity, wave_number
+from ..scene.bodies import outline
 from .signals import harmonic, phase_average, smooth
 
 
@@ -74,6 +77,46 @@ def decay_figures(t: np.ndarray, angle: np.ndarray, smoothing: float = 0.02, flo
     amplitude = np.abs(ext[:, 1] - mean)
     decrement = 2.0 * float(np.mean(np.log(amplitude[:-1] / amplitude[1:])))
     return DecayFigures(period, decrement, ext, mean)
+
+
+@dataclass
+class RadiationReturn:
+    time: float  # after the release [s]
+    distance: float  # from the body's side to the reflector and back [m]
+    speed: float  # linear theory's group velocity at the body's period [m/s]
+    reflector: str  # "end wall" or "beach toe"
+
+
+def radiation_return(case, name: str, period: float) -> RadiationReturn:
+    """When the waves a body radiates as it rolls are first back at it: the round trip from its nearer side to the
+    nearer reflector (the tank's end walls; the beach's toe where there is a beach, which reflects part of a wave) at
+    linear theory's group velocity of the body's period in the still water's depth. From then on a free decay is the
+    body in its tank, not in open water (the paper-scale decay's swing grows again after 3.3 s: docs/bodies.md)."""
+    spec = next(b for b in case.body if b.name == name)
+    poly = outline(spec, name)
+    left, right = float(poly[:, 0].min()), float(poly[:, 0].max())
+    far, reflector = case.tank.width, "end wall"
+    if case.beach.enabled and case.beach.toe < far:
+        far, reflector = case.beach.toe, "beach toe"
+    distance = 2.0 * max(min(left, far - right), 0.0)
+    depth = still_water_depth(case)
+    g = math.hypot(*case.physics.gravity)
+    speed = group_velocity(wave_number(2 * math.pi / period, depth, g), depth, g)
+    return RadiationReturn(distance / speed, distance, speed, reflector)
+
+
+def decay_in_tank(t: np.ndarray, angle: np.ndarray, case, name: str) -> tuple[DecayFigures, RadiationReturn | None]:
+    """`decay_figures` over the part of the run before the body's radiated waves are back (`radiation_return` at the
+    damped period of the whole run); the whole run if they are not back by its end. Returns the figures and the
+    return (None when it falls after the run)."""
+    d = decay_figures(t, angle)
+    if not np.isfinite(d.period):
+        return d, None
+    back = radiation_return(case, name, d.period)
+    keep = t <= t[0] + back.time
+    if back.time >= t[-1] - t[0] or keep.sum() < 10:
+        return d, None
+    return decay_figures(t[keep], angle[keep]), back
 
 
 def roll_in_waves(t: np.ndarray, angle: np.ndarray, torque: np.ndarray, case, x: float) -> dict | None:
@@ -136,7 +179,11 @@ def body_report(folder: Path, case, log=print) -> dict:
                 results[name] = {key: w[key] for key in ("roll_amplitude", "moment_amplitude", "t0",
                                                         "roll_first_harmonic", "roll_per_slope")}
             else:
-                d = decay_figures(t, angle)
+                d, back = decay_in_tank(t, angle, case, name)
+                if back is not None:
+                    log(f"  body {name}: the decay up to t = {t[0] + back.time:.2f} s, when its radiated waves are "
+                        f"back from the {back.reflector} ({back.distance:.2f} m there and back at the group velocity "
+                        f"{back.speed:.3f} m/s of its period): later the body rolls in its tank's waves")
                 log(f"  body {name}: {d.text()}")
                 _plot_decay(png, t, angle, d)
                 results[name] = d

@@ -10,14 +10,14 @@ import numpy as np
 
 from ..io.results import Results
 from ..physics.wavemaker import regular_wave
-from .body_report import decay_figures, roll_in_waves
+from .body_report import decay_in_tank, roll_in_waves
 from .report import analyse_gauge, arrived_period, separate_gauges, steady_window
 
 # The figures, in the sweep table's order, with their units.
 UNITS = {"wave_period": "s", "wave_height": "m", "wave_number": "1/m", "steps": "", "simulated_time": "s",
          "cg_iterations": "", "H1": "m", "H1_over_H": "", "T_over_T": "", "incident_H1": "m", "incident_H1_over_H": "",
          "reflection": "", "separation_residual": "", "roll_amplitude": "deg", "roll_first_harmonic": "deg",
-         "roll_per_slope": "", "moment_amplitude": "N m/m", "damped_period": "s", "log_decrement": ""}
+         "roll_per_slope": "", "moment_amplitude": "N m/m", "steady_periods": "", "damped_period": "s", "log_decrement": ""}
 
 
 def headline(r: Results) -> dict[str, float]:
@@ -27,7 +27,9 @@ def headline(r: Results) -> dict[str, float]:
     and with two or more gauges the incident wave's `incident_H1`, `incident_H1_over_H` and the fit's
     `separation_residual` (once the incident wave is steady at every gauge), and the beach's `reflection`
     coefficient (once the reflected wave is steady too; report.separate_gauges); per body, in a regular wave `<body>.roll_amplitude`, `.roll_first_harmonic` [deg],
-    `.roll_per_slope` and `.moment_amplitude`, else `<body>.damped_period` and `.log_decrement`. A figure the
+    `.roll_per_slope`, `.moment_amplitude` and `.steady_periods` (the whole wave periods of the steady window they
+    come from; 0 when the beach's reflection is back before one: the last two periods were taken), else `<body>.damped_period` and `.log_decrement` (up to the
+    return of its radiated waves: body_report.decay_in_tank). A figure the
     run is too short for is NaN."""
     out: dict[str, float] = {}
     steps = r.steps
@@ -64,9 +66,10 @@ def headline(r: Results) -> dict[str, float]:
                 out[f"{name}.{key}"] = math.degrees(w[key]) if w else math.nan
             out[f"{name}.roll_per_slope"] = w["roll_per_slope"] if w else math.nan
             out[f"{name}.moment_amplitude"] = w["moment_amplitude"] if w else math.nan
+            out[f"{name}.steady_periods"] = (0.0 if w["fallback"] else float(w["periods"])) if w else math.nan
         else:
             try:
-                d = decay_figures(t, b["angle"]) if len(t) > 10 else None
+                d = decay_in_tank(t, b["angle"], case, name)[0] if len(t) > 10 else None
             except (ValueError, IndexError):
                 d = None
             out[f"{name}.damped_period"] = d.period if d else math.nan

@@ -22,6 +22,7 @@ from ..io.sweep_table import read_manifest, read_table
 
 PERIOD_KEY = "wavemaker.period"
 OFF_RESONANCE = 0.15  # |T / T_n - 1| beyond this is off resonance
+MIN_STEADY_PERIODS = 2  # whole wave periods of a member's steady window below which its RAO is flagged
 
 
 def read_theory(path: str | Path) -> dict:
@@ -127,11 +128,19 @@ def sweep_report(folder: str | Path, png: str | Path | None = None, log=print) -
             continue
         period = np.array([float(r[PERIOD_KEY]) for r in done])
         rao = np.array([float(r[f"{body}.roll_per_slope"]) for r in done])
+        # whole periods of each member's steady window (0: none before the beach's reflection; tables written
+        # before the column existed count as steady)
+        steady = np.array([float(r.get(f"{body}.steady_periods", math.inf)) for r in done])
         order = np.argsort(period)
-        period, rao = period[order], rao[order]
-        figures = {"period": period, "rao": rao, "peak_period": natural_period(period, rao) if len(period) >= 3
-                   else math.nan}
+        period, rao, steady = period[order], rao[order], steady[order]
+        ok = steady >= MIN_STEADY_PERIODS
+        figures = {"period": period, "rao": rao, "steady": ok,
+                   "peak_period": natural_period(period[ok], rao[ok]) if ok.sum() >= 3 else math.nan}
         log(f"  body {body}: roll per unit wave slope kA (first harmonic over k H/2 of the case's wave):")
+        if not ok.all():
+            log(f"    NOT STEADY (fewer than {MIN_STEADY_PERIODS} whole wave periods before the beach's reflection "
+                f"is back at the body; left out of the peak and the averages, drawn hollow): T = "
+                + ", ".join(f"{t:g} s ({n:.0f})" for t, n in zip(period[~ok], steady[~ok])))
         lines = [f"    T = {t:.3f} s: {r:.3f}" for t, r in zip(period, rao)]
         if theory is not None:
             th = np.interp(period, theory["period_s"], theory["rao_per_wave_slope"])
@@ -141,17 +150,18 @@ def sweep_report(folder: str | Path, png: str | Path | None = None, log=print) -
             figures.update(theory=th, theory_damped=damped, theory_natural_period=tn)
             if curve is not None:
                 log(f"    theory with the damping of decrement {theory['damped_decrement']:g}: peak {curve.max():.3f} "
-                    f"at {theory['period_s'][int(np.argmax(curve))]:.3f} s; the sweep's peak is "
-                    f"{rao.max() / curve.max():.2f} x it")
+                    f"at {theory['period_s'][int(np.argmax(curve))]:.3f} s; the sweep's (steady) peak is "
+                    f"{(rao[ok].max() if ok.any() else math.nan) / curve.max():.2f} x it")
             lines = [f"    T = {t:.3f} s: {r:.3f}; potential theory {a:.3f} ({100 * (r / a - 1):+.0f} %)"
                      + (f", with the damping {d:.3f} ({100 * (r / d - 1):+.0f} %)" if damped is not None
                         else "") for t, r, a, d in zip(period, rao, th, damped if damped is not None else th)]
-            off = np.abs(period / tn - 1) > OFF_RESONANCE
+            off = (np.abs(period / tn - 1) > OFF_RESONANCE) & ok
             if off.any():
                 figures["off_resonance_error"] = float(np.mean(rao[off] / th[off] - 1))
-            figures["peak_ratio"] = float(rao.max() / theory["rao_per_wave_slope"].max())
+            peak = rao[ok].max() if ok.any() else math.nan
+            figures["peak_ratio"] = float(peak / theory["rao_per_wave_slope"].max())
             if curve is not None:
-                figures["peak_ratio_damped"] = float(rao.max() / curve.max())
+                figures["peak_ratio_damped"] = float(peak / curve.max())
                 if theory["damped_decrement"] == report.get("decrement"):
                     figures["peak_ratio_own_decrement"] = figures["peak_ratio_damped"]
         for line in lines:
@@ -193,7 +203,11 @@ def _plot(path: Path, bodies: dict, theory, report: dict) -> None:
             ax.plot(theory["period_s"], theory["rao_damped"], "--", color="0.5",
                     label=f"potential flow + damping of decrement {theory['damped_decrement']:g}")
     for body, f in bodies.items():
-        ax.plot(f["period"], f["rao"], "o-", label=f"MPS, {body}")
+        ok = f["steady"]
+        line, = ax.plot(f["period"][ok], f["rao"][ok], "o-", label=f"MPS, {body}")
+        if not ok.all():
+            ax.plot(f["period"][~ok], f["rao"][~ok], "o", mfc="none", color=line.get_color(),
+                    label=f"MPS, {body}: no steady window (beach reflection)")
     tn = report.get("natural_period")
     if tn:
         ax.axvline(tn, color="tab:red", lw=1, ls=":", label=f"roll decay T_d = {tn:.3f} s")
