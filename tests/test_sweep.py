@@ -233,3 +233,20 @@ def test_shipped_sweep_files_validate(name):
     sweep = load_sweep(Path(CASES) / "sweeps" / name)
     validate_members(sweep, log=lambda *a: None)
     assert len(sweep.members) >= 3
+
+
+@pytest.mark.parametrize("name", ["roll_rao.toml", "roll_rao_coarse.toml"])
+def test_every_rao_member_has_a_steady_window(name):
+    """The RAO sweeps' tank and run length leave every member at least MIN_STEADY_PERIODS whole wave periods at the
+    box between the ramped wave's arrival and the beach's reflection (in the shipped 5.5 m tank run for 8 s the 1.0,
+    1.2 and 1.4 s members had 1, 0 and 0: docs/roll_rao.md)."""
+    from mps_warp.analysis.body_report import body_window
+    from mps_warp.analysis.sweep_report import MIN_STEADY_PERIODS
+    from mps_warp.physics.wavemaker import regular_wave
+    from mps_warp.sweep import load_sweep
+
+    sweep = load_sweep(Path(CASES) / "sweeps" / name)
+    for m in sweep.members:
+        case = sweep.member_case(m)
+        t_open, t_close = body_window(case, case.body[0].center[0], case.time.end)
+        assert (t_close - t_open) // regular_wave(case).period >= MIN_STEADY_PERIODS, m.values

@@ -119,6 +119,17 @@ def decay_in_tank(t: np.ndarray, angle: np.ndarray, case, name: str) -> tuple[De
     return decay_figures(t[keep], angle[keep]), back
 
 
+def body_window(case, x: float, t_end: float) -> tuple[float, float]:
+    """The steady window of the case's regular wave at a body at x: from the fully ramped wave's arrival plus a period
+    (t_ramp + x / c_g + T) to the return of the beach's reflection ((2 x_toe - x) / c_g) or t_end."""
+    wave = regular_wave(case)
+    t_open = wave.ramp_periods * wave.period + x / wave.group_velocity + wave.period
+    t_close = t_end
+    if case.beach.enabled:
+        t_close = min(t_close, (2 * case.beach.toe - x) / wave.group_velocity)
+    return t_open, t_close
+
+
 def roll_in_waves(t: np.ndarray, angle: np.ndarray, torque: np.ndarray, case, x: float) -> dict | None:
     """A body's roll and buoyancy moment M_B in the case's regular wave, over the whole periods of the steady window
     at the body (from t_ramp + x / c_g + T to the first reflection from the beach, or the run's end; the last two
@@ -127,10 +138,7 @@ def roll_in_waves(t: np.ndarray, angle: np.ndarray, torque: np.ndarray, case, x:
     that per unit wave slope k H / 2 of the case's wave (linear theory's incident wave). None if the run is shorter
     than a period after the wave's arrival."""
     wave = regular_wave(case)
-    t_open = wave.ramp_periods * wave.period + x / wave.group_velocity + wave.period
-    t_close = t[-1]
-    if case.beach.enabled:
-        t_close = min(t_close, (2 * case.beach.toe - x) / wave.group_velocity)
+    t_open, t_close = body_window(case, x, t[-1])
     fallback = t_close - t_open < wave.period
     if fallback:
         t_open, t_close = max(t[0], t[-1] - 2 * wave.period), t[-1]
