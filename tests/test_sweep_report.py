@@ -14,6 +14,23 @@ from support import REPO
 THEORY = os.path.join(REPO, "validation", "data", "roll_rao_bem.csv")
 
 
+
+def write_rao_sweep(folder, periods, rao, report: str, steady=None) -> None:
+    """A period sweep's manifest and table written by hand: one member a period with its roll per unit slope (and
+    its steady periods, when given); `report`: the [report] section's lines before its theory."""
+    text = ('[sweep]\nname = "t"\nbase = "x.toml"\n[vary]\n'
+            f'"wavemaker.period" = [{", ".join(map(str, periods))}]\n[report]\n{report}theory = "{THEORY}"\n')
+    members = [{"index": k, "values": {"wavemaker.period": t}, "folder": f"{k:03d}", "overrides": [],
+                "end_time": 8.0} for k, t in enumerate(periods)]
+    (folder / "sweep.json").write_text(json.dumps({"name": "t", "path": str(folder / "s.toml"), "text": text,
+                                                   "members": members, "options": {}}))
+    rows = {k: {"index": k, "folder": f"members/{k:03d}", "wavemaker.period": t, "status": "complete",
+                "message": "", "wall_time_s": 1.0, "box.roll_per_slope": r}
+            for k, (t, r) in enumerate(zip(periods, rao))}
+    for k, n in enumerate(steady or []):
+        rows[k]["box.steady_periods"] = n
+    write_table(folder, ["wavemaker.period"], rows)
+
 def test_theory_with_a_decrement_is_the_tables_damped_curve():
     """The table's damped column was written with the damping of decrement 0.32 (validation/roll_rao_bem.py):
     rebuilding it from A44, B44, F4, C44 and the inertia gives the same curve."""
@@ -36,16 +53,7 @@ def test_a_period_sweeps_report_against_theory(tmp_path, capsys):
     periods = [0.6, 0.8, 1.2]
     exact = np.interp(periods, table["period_s"], table["rao_per_wave_slope"])
     measured = exact * np.array([1.0, 1.2, 1.1])
-    text = ('[sweep]\nname = "t"\nbase = "x.toml"\n[vary]\n"wavemaker.period" = [0.6, 0.8, 1.2]\n'
-            f'[report]\nnatural_period = 0.957\ndecrement = 0.32\ntheory = "{THEORY}"\n')
-    members = [{"index": k, "values": {"wavemaker.period": t}, "folder": f"{k:03d}", "overrides": [],
-                "end_time": 8.0} for k, t in enumerate(periods)]
-    (tmp_path / "sweep.json").write_text(json.dumps({"name": "t", "path": str(tmp_path / "s.toml"), "text": text,
-                                                     "members": members, "options": {}}))
-    rows = {k: {"index": k, "folder": f"members/{k:03d}", "wavemaker.period": t, "status": "complete",
-                "message": "", "wall_time_s": 1.0, "box.roll_per_slope": r}
-            for k, (t, r) in enumerate(zip(periods, measured))}
-    write_table(tmp_path, ["wavemaker.period"], rows)
+    write_rao_sweep(tmp_path, periods, measured, "natural_period = 0.957\ndecrement = 0.32\n")
     out = sweep_report(tmp_path)
     f = out["bodies"]["box"]
     np.testing.assert_allclose(f["rao"], measured)
@@ -65,16 +73,7 @@ def test_members_without_a_steady_window_are_flagged_and_left_out(tmp_path, caps
     exact = np.interp(periods, table["period_s"], table["rao_per_wave_slope"])
     measured = exact * np.array([1.1, 0.5, 3.0, 0.2])  # the unsteady two far off
     steady = [6.0, 2.0, 0.0, 1.0]
-    text = ('[sweep]\nname = "t"\nbase = "x.toml"\n[vary]\n"wavemaker.period" = [0.6, 0.9, 1.2, 1.4]\n'
-            f'[report]\nnatural_period = 0.93\ntheory = "{THEORY}"\n')
-    members = [{"index": k, "values": {"wavemaker.period": t}, "folder": f"{k:03d}", "overrides": [],
-                "end_time": 8.0} for k, t in enumerate(periods)]
-    (tmp_path / "sweep.json").write_text(json.dumps({"name": "t", "path": str(tmp_path / "s.toml"), "text": text,
-                                                     "members": members, "options": {}}))
-    rows = {k: {"index": k, "folder": f"members/{k:03d}", "wavemaker.period": t, "status": "complete",
-                "message": "", "wall_time_s": 1.0, "box.roll_per_slope": r, "box.steady_periods": n}
-            for k, (t, r, n) in enumerate(zip(periods, measured, steady))}
-    write_table(tmp_path, ["wavemaker.period"], rows)
+    write_rao_sweep(tmp_path, periods, measured, "natural_period = 0.93\n", steady)
     f = sweep_report(tmp_path)["bodies"]["box"]
     assert list(f["steady"]) == [True, True, False, False]
     assert f["off_resonance_error"] == pytest.approx(0.1, rel=1e-6)  # 0.6 s only (0.9 s is near resonance)

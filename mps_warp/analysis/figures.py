@@ -17,7 +17,8 @@ from .report import analyse_gauge, arrived_period, separate_gauges, steady_windo
 UNITS = {"wave_period": "s", "wave_height": "m", "wave_number": "1/m", "steps": "", "simulated_time": "s",
          "cg_iterations": "", "H1": "m", "H1_over_H": "", "T_over_T": "", "incident_H1": "m", "incident_H1_over_H": "",
          "reflection": "", "separation_residual": "", "roll_amplitude": "deg", "roll_first_harmonic": "deg",
-         "roll_per_slope": "", "moment_amplitude": "N m/m", "steady_periods": "", "damped_period": "s", "log_decrement": ""}
+         "roll_per_slope": "", "moment_amplitude": "N m/m", "steady_periods": "", "damped_period": "s",
+         "log_decrement": ""}
 
 
 def headline(r: Results) -> dict[str, float]:
@@ -26,11 +27,11 @@ def headline(r: Results) -> dict[str, float]:
     window), `<gauge>.H1_over_H` and `<gauge>.T_over_T` (up-crossing period over theory's, from the wave's arrival on),
     and with two or more gauges the incident wave's `incident_H1`, `incident_H1_over_H` and the fit's
     `separation_residual` (once the incident wave is steady at every gauge), and the beach's `reflection`
-    coefficient (once the reflected wave is steady too; report.separate_gauges); per body, in a regular wave `<body>.roll_amplitude`, `.roll_first_harmonic` [deg],
-    `.roll_per_slope`, `.moment_amplitude` and `.steady_periods` (the whole wave periods of the steady window they
-    come from; 0 when the beach's reflection is back before one: the last two periods were taken), else `<body>.damped_period` and `.log_decrement` (up to the
-    return of its radiated waves: body_report.decay_in_tank). A figure the
-    run is too short for is NaN."""
+    coefficient (once the reflected wave is steady too; report.separate_gauges); per body, in a regular wave
+    `<body>.roll_amplitude`, `.roll_first_harmonic` [deg], `.roll_per_slope`, `.moment_amplitude` and
+    `.steady_periods` (the whole wave periods of the steady window they come from; 0 when the beach's reflection is
+    back before one and the last two periods were taken), else `<body>.damped_period` and `.log_decrement` (up to
+    the return of its radiated waves: body_report.decay_in_tank). A figure the run is too short for is NaN."""
     out: dict[str, float] = {}
     steps = r.steps
     out["steps"] = float(len(steps.get("time", [])))
