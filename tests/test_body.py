@@ -354,6 +354,37 @@ def test_decay_stops_when_the_radiated_waves_are_back():
     d, seen = decay_in_tank(t[t < 3.0], angle[t < 3.0], case, "box")  # a run that ends before they are back
     assert seen is None and d.period == pytest.approx(period, rel=5e-3)
 
+
+def test_radiated_waves_come_back_from_the_nearest_reflector(tmp_path):
+    """The return's reflector: an unnamed body is body0 as in its results; a beach's toe counts only beyond the body;
+    a second body nearer than the walls is the reflector; a return before two turning points gives NaN figures."""
+    from mps_warp import override
+    from mps_warp.analysis.body_report import decay_in_tank, radiation_return
+
+    base = load_case(os.path.join(CASES, "roll_decay.toml"))
+    assert radiation_return(override(base, {"body[0].name": ""}), "body0", 0.93).distance == pytest.approx(2.7)
+    beyond = override(base, {"beach.enabled": True, "beach.toe": 2.2})
+    assert radiation_return(beyond, "box", 0.93).reflector == "beach toe"
+    assert radiation_return(beyond, "box", 0.93).distance == pytest.approx(2 * (2.2 - 1.65))
+    behind = override(base, {"beach.enabled": True, "beach.toe": 1.0})  # under the box: not a reflector ahead of it
+    assert radiation_return(behind, "box", 0.93).reflector == "end wall"
+    text = open(os.path.join(CASES, "roll_decay.toml")).read()
+    (tmp_path / "two.toml").write_text(text + '\n[[body]]\nname = "other"\nshape = "box"\ncenter = [2.5, 0.9]\n'
+                                       'width = 0.3\nheight = 0.1\nmass = 15.0\ninertia = 0.262\ncog = [2.5, 0.9]\n')
+    second = load_case(str(tmp_path / "two.toml"), ["tank.width=6.0", "fluid[0].x=[0.0,6.0]"])
+    back = radiation_return(second, "box", 0.93)
+    assert back.reflector == "body other" and back.distance == pytest.approx(2 * (2.35 - 1.65))
+    t = np.linspace(0.0, 5.0, 12501)
+    angle = np.radians(15.0) * np.exp(-0.35 / 0.93 * t) * np.cos(2 * np.pi / 0.93 * t)
+    near = override(base, {"tank.width": 1.8, "fluid[0].x": [0.0, 1.8], "body[0].center": [0.9, 0.9],
+                           "body[0].cog": [0.9, 0.9]})  # 0.75 m from each wall: back after 2.1 s
+    d, seen = decay_in_tank(t, angle, near, "box")
+    assert seen is not None and seen.time == pytest.approx(2 * 0.75 / 0.73, rel=0.05) and np.isfinite(d.period)
+    wall = override(base, {"tank.width": 0.34, "fluid[0].x": [0.0, 0.34], "body[0].center": [0.17, 0.9],
+                           "body[0].cog": [0.17, 0.9]})  # 2 cm from each wall: back before a turning point
+    d, seen = decay_in_tank(t, angle, wall, "box")
+    assert seen is not None and seen.time < 0.1 and not np.isfinite(d.period)
+
 TWO_BODIES = """
 [case]
 name = "two_boxes"

@@ -28,7 +28,8 @@ def write_rao_sweep(folder, periods, rao, report: str, steady=None) -> None:
                 "message": "", "wall_time_s": 1.0, "box.roll_per_slope": r}
             for k, (t, r) in enumerate(zip(periods, rao))}
     for k, n in enumerate(steady or []):
-        rows[k]["box.steady_periods"] = n
+        if n is not None:  # None: a row written before the column existed (a restarted sweep's kept member)
+            rows[k]["box.steady_periods"] = n
     write_table(folder, ["wavemaker.period"], rows)
 
 def test_theory_with_a_decrement_is_the_tables_damped_curve():
@@ -133,3 +134,15 @@ def test_a_wave_period_sweeps_report_against_linear_theory(tmp_path, monkeypatch
     rows = (tmp_path / "wave_periods.csv").read_text().splitlines()
     assert rows[0].startswith("period_s,height_m,gauge") and len(rows) == 1 + 2 * (7 + 1)
     assert (tmp_path / "wave_periods.png").stat().st_size > 10_000
+
+
+
+def test_rows_written_before_the_steady_column_count_as_steady(tmp_path):
+    """A restarted sweep keeps its done members' rows, which may lack box.steady_periods while new rows have it:
+    the table then holds empty cells there, and those members count as steady."""
+    table = read_theory(THEORY)
+    periods = [0.6, 0.8, 1.2]
+    measured = np.interp(periods, table["period_s"], table["rao_per_wave_slope"])
+    write_rao_sweep(tmp_path, periods, measured, "natural_period = 0.93\n", [None, 3.0, 0.0])
+    f = sweep_report(tmp_path)["bodies"]["box"]
+    assert list(f["steady"]) == [True, True, False]

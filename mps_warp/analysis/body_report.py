@@ -33,6 +33,8 @@ class DecayFigures:
     mean: float  # the level the angle settles to [rad]
 
     def text(self) -> str:
+        if not len(self.extrema):
+            return "no decay figures (fewer than two turning points)"
         return (f"damped period {self.period:.4f} s, logarithmic decrement {self.decrement:.4f} from "
                 f"{len(self.extrema)} turning points (release at {math.degrees(self.extrema[0, 1]):.2f} deg, "
                 f"settling at {math.degrees(self.mean):+.2f} deg)")
@@ -84,21 +86,29 @@ class RadiationReturn:
     time: float  # after the release [s]
     distance: float  # from the body's side to the reflector and back [m]
     speed: float  # linear theory's group velocity at the body's period [m/s]
-    reflector: str  # "end wall" or "beach toe"
+    reflector: str  # "end wall", "beach toe" or "body <name>"
 
 
 def radiation_return(case, name: str, period: float) -> RadiationReturn:
-    """When the waves a body radiates as it rolls are first back at it: the round trip from its nearer side to the
-    nearer reflector (the tank's end walls; the beach's toe where there is a beach, which reflects part of a wave) at
-    linear theory's group velocity of the body's period in the still water's depth. From then on a free decay is the
-    body in its tank, not in open water (the paper-scale decay's swing grows again after 3.3 s: docs/bodies.md)."""
-    spec = next(b for b in case.body if b.name == name)
-    poly = outline(spec, name)
+    """When the waves a body radiates as it rolls are first back at it: the round trip from its side to the nearest
+    reflector on either side (the tank's end walls; the beach's toe beyond the body where there is a beach, which
+    reflects part of a wave; another body, which scatters it and radiates its own) at linear theory's group velocity
+    of the body's period in the still water's depth. From then on a free decay is the body in its tank, not in open
+    water (the paper-scale decay's swing grows again after 3.3 s: docs/bodies.md). `name` as the results call the
+    body (its [[body]].name, or body<k>)."""
+    shapes = {(spec.name or f"body{k}"): outline(spec, f"body[{k}]") for k, spec in enumerate(case.body)}
+    poly = shapes[name]
     left, right = float(poly[:, 0].min()), float(poly[:, 0].max())
-    far, reflector = case.tank.width, "end wall"
-    if case.beach.enabled and case.beach.toe < far:
-        far, reflector = case.beach.toe, "beach toe"
-    distance = 2.0 * max(min(left, far - right), 0.0)
+    gaps = [(left, "end wall"), (case.tank.width - right, "end wall")]
+    if case.beach.enabled and case.beach.toe > right:
+        gaps.append((case.beach.toe - right, "beach toe"))
+    for other, shape in shapes.items():
+        if other != name:
+            o_left, o_right = float(shape[:, 0].min()), float(shape[:, 0].max())
+            gap = o_left - right if o_left >= right else left - o_right
+            gaps.append((max(gap, 0.0), f"body {other}"))
+    gap, reflector = min(gaps)
+    distance = 2.0 * max(gap, 0.0)
     depth = still_water_depth(case)
     g = math.hypot(*case.physics.gravity)
     speed = group_velocity(wave_number(2 * math.pi / period, depth, g), depth, g)
@@ -107,16 +117,22 @@ def radiation_return(case, name: str, period: float) -> RadiationReturn:
 
 def decay_in_tank(t: np.ndarray, angle: np.ndarray, case, name: str) -> tuple[DecayFigures, RadiationReturn | None]:
     """`decay_figures` over the part of the run before the body's radiated waves are back (`radiation_return` at the
-    damped period of the whole run); the whole run if they are not back by its end. Returns the figures and the
-    return (None when it falls after the run)."""
+    damped period of the whole run, then once more at the period of the part before it). Returns the figures and the
+    return; the whole run's figures and None when they are not back by the run's end; NaN figures (and the return)
+    when they are back before two turning points could be seen."""
     d = decay_figures(t, angle)
     if not np.isfinite(d.period):
         return d, None
-    back = radiation_return(case, name, d.period)
-    keep = t <= t[0] + back.time
-    if back.time >= t[-1] - t[0] or keep.sum() < 10:
-        return d, None
-    return decay_figures(t[keep], angle[keep]), back
+    back = None
+    for _ in range(2):
+        back = radiation_return(case, name, d.period)
+        if back.time >= t[-1] - t[0]:
+            return d, None
+        keep = t <= t[0] + back.time
+        d = decay_figures(t[keep], angle[keep]) if keep.sum() >= 10 else None
+        if d is None or not np.isfinite(d.period):
+            return DecayFigures(math.nan, math.nan, np.empty((0, 2)), math.nan), back
+    return d, back
 
 
 def body_window(case, x: float, t_end: float) -> tuple[float, float]:
@@ -213,7 +229,8 @@ def _plot_decay(png, t, angle, d: DecayFigures):
     fig, ax = plt.subplots(figsize=(8, 3))
     ax.plot(t, np.degrees(angle), lw=0.9)
     ax.plot(d.extrema[:, 0], np.degrees(d.extrema[:, 1]), "o", ms=4)
-    ax.axhline(math.degrees(d.mean), color="0.6", lw=0.7)
+    if np.isfinite(d.mean):
+        ax.axhline(math.degrees(d.mean), color="0.6", lw=0.7)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("roll [deg]")
     ax.set_title(f"roll decay: T_d = {d.period:.3f} s, log decrement {d.decrement:.3f}", fontsize=9)

@@ -130,7 +130,7 @@ def sweep_report(folder: str | Path, png: str | Path | None = None, log=print) -
         rao = np.array([float(r[f"{body}.roll_per_slope"]) for r in done])
         # whole periods of each member's steady window (0: none before the beach's reflection; tables written
         # before the column existed count as steady)
-        steady = np.array([float(r.get(f"{body}.steady_periods", math.inf)) for r in done])
+        steady = np.array([_count(r.get(f"{body}.steady_periods")) for r in done])
         order = np.argsort(period)
         period, rao, steady = period[order], rao[order], steady[order]
         ok = steady >= MIN_STEADY_PERIODS
@@ -180,6 +180,14 @@ def sweep_report(folder: str | Path, png: str | Path | None = None, log=print) -
     _plot(path, out["bodies"], theory, report)
     log(f"  plot: {path}")
     return out
+
+
+def _count(value) -> float:
+    """A table's steady-period count; a member written before the column existed (missing, or an empty cell in a
+    table that a restarted sweep extended) counts as steady."""
+    if value is None or value == "":
+        return math.inf
+    return float(value)
 
 
 def _report_section(manifest: dict) -> dict:

@@ -176,7 +176,7 @@ class Multigrid:
     def setup(self, operator, x: wp.array, kind: wp.array, surface: wp.array) -> None:
         """Aggregate the unknowns by position and, when due (`rebuild_every`), build the coarse operators of
         `operator` (row, row_count, coef, diag as assembled by kernels/pressure.py; `matvec(x, y, z, alpha, beta,
-        record=True)` returning the recorded launch; `operator_arrays()`, the arrays that launch reads). Capturable."""
+        record=True)` returning the recorded launch; `operator_key()`, what that launch depends on). Capturable."""
         self._operator = operator
         n, d, L1 = self.count, self.device, self.levels[0]
         wp.launch(mk.assign_cells, dim=n, device=d,
@@ -230,7 +230,7 @@ class Multigrid:
         policy: the cycle's launches are recorded once per (r, z, operator arrays) and replayed (a recorded launch
         costs 4 us on the CPU against 41 us for wp.launch, warp 1.19.0)."""
         A = self._operator
-        key = tuple(a.ptr for a in (r, z, *A.operator_arrays()))
+        key = (r.ptr, z.ptr, *A.operator_key())
         if self._commands is None or self._commands_key != key:
             self._commands = self._record(r, z)
             self._commands_key = key

@@ -44,11 +44,12 @@ def column_array(capacity: int, count: int, dtype, device) -> wp.array:
 def flat_view(columns: wp.array) -> tuple[wp.array, int, int]:
     """A `column_array` as one flat array over the same memory and its strides in elements: entry [m, i] is
     flat[m * stride_m + i * stride_i]. A kernel that walks a row reads it so on every device; on the CPU the flat
-    index made the PPE matvec a quarter faster than the two-dimensional one (bench/NOTES.md). The caller keeps
-    `columns` alive (the view does not own the memory)."""
+    index made the PPE matvec a quarter faster than the two-dimensional one (bench/NOTES.md). The view holds a
+    reference to `columns` (it does not own the memory)."""
     size = wp.types.type_size_in_bytes(columns.dtype)
     flat = wp.array(ptr=columns.ptr, shape=(columns.shape[0] * columns.shape[1],), dtype=columns.dtype,
                     device=columns.device)
+    flat._ref = columns  # the view keeps its storage alive
     return flat, columns.strides[0] // size, columns.strides[1] // size
 
 

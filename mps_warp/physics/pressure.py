@@ -91,9 +91,10 @@ class PressureSolver(StateOwner):
                          inputs=[self._row_flat, self.row_count, self._coef_flat, self._stride, self.diag, x, y, alpha,
                                  beta, z])
 
-    def operator_arrays(self) -> tuple:
-        """The arrays `matvec` reads: a recorded matvec stays valid while these are the same arrays."""
-        return self.row, self.row_count, self.coef, self.diag
+    def operator_key(self) -> tuple:
+        """What a recorded `matvec` depends on (its arrays' addresses and the flat views' stride): a recorded matvec
+        stays valid while the key is the same."""
+        return self.row.ptr, self.row_count.ptr, self.coef.ptr, self.diag.ptr, self._stride
 
     # -- stages -------------------------------------------------------------------------------------
     def assemble(self, state: ParticleState, nlist: NeighbourList, div: wp.array, n_term: wp.array,
