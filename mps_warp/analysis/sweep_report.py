@@ -164,8 +164,8 @@ def sweep_report(folder: str | Path, png: str | Path | None = None, log=print) -
                 figures["peak_ratio_damped"] = float(peak / curve.max())
                 if theory["damped_decrement"] == report.get("decrement"):
                     figures["peak_ratio_own_decrement"] = figures["peak_ratio_damped"]
-        for line in lines:
-            log(line)
+        for line, n in zip(lines, steady):
+            log(line + (f" [{n:.0f} steady periods]" if np.isfinite(n) else ""))
         if theory is not None:
             log(f"    potential theory's natural period {figures['theory_natural_period']:.3f} s, the sweep's peak "
                 f"at {figures['peak_period']:.3f} s; off resonance (|T/T_n - 1| > {OFF_RESONANCE:g}) the MPS RAO "
