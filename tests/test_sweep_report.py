@@ -15,7 +15,7 @@ THEORY = os.path.join(REPO, "validation", "data", "roll_rao_bem.csv")
 
 
 
-def write_rao_sweep(folder, periods, rao, report: str, steady=None) -> None:
+def write_rao_sweep(folder, periods, rao, report: str, steady=None, incident=None) -> None:
     """A period sweep's manifest and table written by hand: one member a period with its roll per unit slope (and
     its steady periods, when given); `report`: the [report] section's lines before its theory."""
     text = ('[sweep]\nname = "t"\nbase = "x.toml"\n[vary]\n'
@@ -30,6 +30,8 @@ def write_rao_sweep(folder, periods, rao, report: str, steady=None) -> None:
     for k, n in enumerate(steady or []):
         if n is not None:  # None: a row written before the column existed (a restarted sweep's kept member)
             rows[k]["box.steady_periods"] = n
+    for k, m in enumerate(incident or []):
+        rows[k]["box.roll_per_incident_slope"] = m
     write_table(folder, ["wavemaker.period"], rows)
 
 def test_theory_with_a_decrement_is_the_tables_damped_curve():
@@ -143,6 +145,35 @@ def test_rows_written_before_the_steady_column_count_as_steady(tmp_path):
     table = read_theory(THEORY)
     periods = [0.6, 0.8, 1.2]
     measured = np.interp(periods, table["period_s"], table["rao_per_wave_slope"])
-    write_rao_sweep(tmp_path, periods, measured, "natural_period = 0.93\n", [None, 3.0, 0.0])
+    write_rao_sweep(tmp_path, periods, measured, "natural_period = 0.93\n", [None, 3.0, 0.0], [None, 2.5, 1.0])
     f = sweep_report(tmp_path)["bodies"]["box"]
     assert list(f["steady"]) == [True, True, False]
+    assert np.isnan(f["rao_incident"][0]) and list(f["rao_incident"][1:]) == [2.5, 1.0]  # where the table has it
+
+
+def test_roll_per_slope_of_the_incident_wave_measured_in_front_of_the_body(tmp_path):
+    """The rolling box's three gauges between the paddle and the box, their series written by hand: an incident wave
+    of 0.7 of theory's height and a reflected one of 0.5 of it (the paddle-box cavity), and a roll of 5 deg at the
+    wave's frequency. The headline separates the incident wave over the body's window and divides the roll by it."""
+    from mps_warp import load_case
+    from mps_warp.analysis.figures import headline
+    from mps_warp.io.results import Results
+    from mps_warp.physics.wavemaker import regular_wave
+
+    case = load_case(os.path.join(REPO, "cases", "rolling_box.toml"), ["time.end=10.0"])
+    assert sorted(g.x for g in case.gauge) == [0.5, 0.65, 0.8]
+    wave = regular_wave(case)
+    t = np.arange(0.0, 10.0, 2e-3)
+    a_i, a_r = 0.7 * 0.5 * wave.height, 0.5 * 0.7 * 0.5 * wave.height
+    gauges = {g.name: (g.x, a_i * np.cos(wave.k * g.x - wave.omega * t)
+                       + a_r * np.cos(-wave.k * g.x - wave.omega * t + 0.8)) for g in case.gauge}
+    roll = np.radians(5.0) * np.cos(wave.omega * t + 0.3)
+    bodies = {"box": {"time": t, "angle": roll, "torque_pressure": 2.0 * np.sin(wave.omega * t),
+                      "x": np.full(len(t), 1.2)}}
+    r = Results(tmp_path, case, "complete", "", {}, {"time": t, "cg_iterations": np.ones(len(t))}, t, gauges, bodies)
+    out = headline(r)
+    assert out["box.incident_H1"] == pytest.approx(0.7 * wave.height, rel=2e-3)
+    assert out["box.roll_per_incident_slope"] == pytest.approx(np.radians(5.0) / (wave.k * a_i), rel=3e-3)
+    assert out["box.roll_per_slope"] == pytest.approx(0.7 * out["box.roll_per_incident_slope"], rel=3e-3)
+    one = Results(tmp_path, case, "complete", "", {}, r.steps, t, {"x0.80": gauges["x0.80"]}, bodies)
+    assert np.isnan(headline(one)["box.roll_per_incident_slope"])  # one gauge in front: no separation

@@ -135,6 +135,14 @@ def decay_in_tank(t: np.ndarray, angle: np.ndarray, case, name: str) -> tuple[De
     return d, back
 
 
+def gauges_in_front(case, name: str, gauges: dict) -> list[tuple[float, np.ndarray]]:
+    """The gauges (x, elevation) between the paddle and a body's upstream side, where the incident wave that reaches
+    it can be separated from its reflection (analysis/figures.py)."""
+    shapes = {(spec.name or f"body{k}"): outline(spec, f"body[{k}]") for k, spec in enumerate(case.body)}
+    front = float(shapes[name][:, 0].min())
+    return sorted((x, eta) for x, eta in gauges.values() if x < front)
+
+
 def body_window(case, x: float, t_end: float) -> tuple[float, float]:
     """The steady window of the case's regular wave at a body at x: from the fully ramped wave's arrival plus a period
     (t_ramp + x / c_g + T) to the return of the beach's reflection ((2 x_toe - x) / c_g) or t_end."""

@@ -131,10 +131,12 @@ def sweep_report(folder: str | Path, png: str | Path | None = None, log=print) -
         # whole periods of each member's steady window (0: none before the beach's reflection; tables written
         # before the column existed count as steady)
         steady = np.array([_count(r.get(f"{body}.steady_periods")) for r in done])
+        # per unit slope of the incident wave measured in front of the body (gauges there), where the table has it
+        measured = np.array([_value(r.get(f"{body}.roll_per_incident_slope")) for r in done])
         order = np.argsort(period)
-        period, rao, steady = period[order], rao[order], steady[order]
+        period, rao, steady, measured = period[order], rao[order], steady[order], measured[order]
         ok = steady >= MIN_STEADY_PERIODS
-        figures = {"period": period, "rao": rao, "steady": ok,
+        figures = {"period": period, "rao": rao, "steady": ok, "rao_incident": measured,
                    "peak_period": natural_period(period[ok], rao[ok]) if ok.sum() >= 3 else math.nan}
         log(f"  body {body}: roll per unit wave slope kA (first harmonic over k H/2 of the case's wave):")
         if not ok.all():
@@ -164,8 +166,9 @@ def sweep_report(folder: str | Path, png: str | Path | None = None, log=print) -
                 figures["peak_ratio_damped"] = float(peak / curve.max())
                 if theory["damped_decrement"] == report.get("decrement"):
                     figures["peak_ratio_own_decrement"] = figures["peak_ratio_damped"]
-        for line, n in zip(lines, steady):
-            log(line + (f" [{n:.0f} steady periods]" if np.isfinite(n) else ""))
+        for line, n, m in zip(lines, steady, measured):
+            log(line + (f" [{n:.0f} steady periods]" if np.isfinite(n) else "")
+                + (f"; per unit slope of the incident wave measured in front of it {m:.3f}" if np.isfinite(m) else ""))
         if theory is not None:
             log(f"    potential theory's natural period {figures['theory_natural_period']:.3f} s, the sweep's peak "
                 f"at {figures['peak_period']:.3f} s; off resonance (|T/T_n - 1| > {OFF_RESONANCE:g}) the MPS RAO "
@@ -180,6 +183,11 @@ def sweep_report(folder: str | Path, png: str | Path | None = None, log=print) -
     _plot(path, out["bodies"], theory, report)
     log(f"  plot: {path}")
     return out
+
+
+def _value(value) -> float:
+    """A table's figure; a missing column or an empty cell is NaN."""
+    return math.nan if value is None or value == "" else float(value)
 
 
 def _count(value) -> float:
@@ -216,6 +224,10 @@ def _plot(path: Path, bodies: dict, theory, report: dict) -> None:
         if not ok.all():
             ax.plot(f["period"][~ok], f["rao"][~ok], "o", mfc="none", color=line.get_color(),
                     label=f"MPS, {body}: no steady window (beach reflection)")
+        seen = ok & np.isfinite(f["rao_incident"])
+        if seen.any():
+            ax.plot(f["period"][seen], f["rao_incident"][seen], "s--", ms=4,
+                    label=f"MPS, {body}, per unit slope of the incident wave measured in front of it")
     tn = report.get("natural_period")
     if tn:
         ax.axvline(tn, color="tab:red", lw=1, ls=":", label=f"roll decay T_d = {tn:.3f} s")
