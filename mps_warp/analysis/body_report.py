@@ -89,6 +89,11 @@ class RadiationReturn:
     reflector: str  # "end wall", "beach toe" or "body <name>"
 
 
+def _outlines(case) -> dict[str, np.ndarray]:
+    """Each body's upright polygon by the name its results carry ([[body]].name, or body<k>)."""
+    return {(spec.name or f"body{k}"): outline(spec, f"body[{k}]") for k, spec in enumerate(case.body)}
+
+
 def radiation_return(case, name: str, period: float) -> RadiationReturn:
     """When the waves a body radiates as it rolls are first back at it: the round trip from its side to the nearest
     reflector on either side (the tank's end walls; the beach's toe beyond the body where there is a beach, which
@@ -96,7 +101,7 @@ def radiation_return(case, name: str, period: float) -> RadiationReturn:
     of the body's period in the still water's depth. From then on a free decay is the body in its tank, not in open
     water (the paper-scale decay's swing grows again after 3.3 s: docs/bodies.md). `name` as the results call the
     body (its [[body]].name, or body<k>)."""
-    shapes = {(spec.name or f"body{k}"): outline(spec, f"body[{k}]") for k, spec in enumerate(case.body)}
+    shapes = _outlines(case)
     poly = shapes[name]
     left, right = float(poly[:, 0].min()), float(poly[:, 0].max())
     gaps = [(left, "end wall"), (case.tank.width - right, "end wall")]
@@ -138,8 +143,7 @@ def decay_in_tank(t: np.ndarray, angle: np.ndarray, case, name: str) -> tuple[De
 def gauges_in_front(case, name: str, gauges: dict) -> list[tuple[float, np.ndarray]]:
     """The gauges (x, elevation) between the paddle and a body's upstream side, where the incident wave that reaches
     it can be separated from its reflection (analysis/figures.py)."""
-    shapes = {(spec.name or f"body{k}"): outline(spec, f"body[{k}]") for k, spec in enumerate(case.body)}
-    front = float(shapes[name][:, 0].min())
+    front = float(_outlines(case)[name][:, 0].min())
     return sorted((x, eta) for x, eta in gauges.values() if x < front)
 
 

@@ -18,8 +18,7 @@ UNITS = {"wave_period": "s", "wave_height": "m", "wave_number": "1/m", "steps": 
          "cg_iterations": "", "H1": "m", "H1_over_H": "", "T_over_T": "", "incident_H1": "m", "incident_H1_over_H": "",
          "reflection": "", "separation_residual": "", "roll_amplitude": "deg", "roll_first_harmonic": "deg",
          "roll_per_slope": "", "moment_amplitude": "N m/m", "steady_periods": "", "roll_per_incident_slope": "",
-         "damped_period": "s",
-         "log_decrement": ""}
+         "damped_period": "s", "log_decrement": ""}
 
 
 def headline(r: Results) -> dict[str, float]:

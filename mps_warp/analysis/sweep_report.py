@@ -130,7 +130,7 @@ def sweep_report(folder: str | Path, png: str | Path | None = None, log=print) -
         rao = np.array([float(r[f"{body}.roll_per_slope"]) for r in done])
         # whole periods of each member's steady window (0: none before the beach's reflection; tables written
         # before the column existed count as steady)
-        steady = np.array([_count(r.get(f"{body}.steady_periods")) for r in done])
+        steady = np.array([_value(r.get(f"{body}.steady_periods"), math.inf) for r in done])
         # per unit slope of the incident wave measured in front of the body (gauges there), where the table has it
         measured = np.array([_value(r.get(f"{body}.roll_per_incident_slope")) for r in done])
         order = np.argsort(period)
@@ -185,17 +185,10 @@ def sweep_report(folder: str | Path, png: str | Path | None = None, log=print) -
     return out
 
 
-def _value(value) -> float:
-    """A table's figure; a missing column or an empty cell is NaN."""
-    return math.nan if value is None or value == "" else float(value)
-
-
-def _count(value) -> float:
-    """A table's steady-period count; a member written before the column existed (missing, or an empty cell in a
-    table that a restarted sweep extended) counts as steady."""
-    if value is None or value == "":
-        return math.inf
-    return float(value)
+def _value(value, missing: float = math.nan) -> float:
+    """A table's figure; `missing` where the member has none (a missing column, or an empty cell in a table that a
+    restarted sweep extended with a newer column)."""
+    return missing if value is None or value == "" else float(value)
 
 
 def _report_section(manifest: dict) -> dict:

@@ -11,7 +11,8 @@ The reach (|v| + a dt) dt does not bound every move inside a step (collisions, t
 runs where the step's kernels use the list at new positions and flags the list as outrun when the two largest moves
 since it was built add up to the skin (only then can a pair it left out have closed in to the kernel radius); the
 solver then takes the step again with a new list (the list is a retaker of runtime/capture.py).
-Kernels always index `[m, i]`; the memory layout behind it is a per-device policy (`column_array`).
+Kernels index `[m, i]` (the PPE matvec reads the same storage flat: `flat_view`); the memory layout behind it is a
+per-device policy (`column_array`).
 """
 
 from __future__ import annotations
