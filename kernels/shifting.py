@@ -72,3 +72,53 @@ def apply_shift(kind: wp.array(dtype=wp.int32), shift: wp.array(dtype=wp.vec3), 
     i = wp.tid()
     if kind[i] == FLUID:
         x[i] = x[i] + shift[i]
+
+
+@wp.kernel
+def shifted_velocity(nb: Neighbourhood, v: wp.array(dtype=wp.vec3), shift: wp.array(dtype=wp.vec3),
+                     support: Support, dv: wp.array(dtype=wp.vec3)):
+    """dv_i = (grad v)_i dr_i: the velocity a fluid particle finds where its shift dr_i takes it (the first term of
+    the Taylor series; Xu et al. 2009 correct the hydrodynamic variables so). grad v from the fluid neighbours with
+    the first-order correction, G C^-1, G = sum (v_j - v_i) r_ij^T W / |r_ij|^2, C = sum r_ij r_ij^T W / |r_ij|^2
+    (exact for a linear field in any neighbourhood that spans the plane, so also at the free surface); walls and
+    dummies are left out (their velocity is the wall's, not the water's). dv = 0 where C is near singular (a
+    particle with too few fluid neighbours) or the shift is zero. Two dimensions (x, y)."""
+    i = wp.tid()
+    dri = shift[i]
+    if nb.kind[i] != FLUID or (dri[0] == 0.0 and dri[1] == 0.0):
+        dv[i] = wp.vec3(0.0)
+        return
+    x = nb.x
+    xi = x[i]
+    vi = v[i]
+    g = wp.mat22(0.0)
+    c = wp.mat22(0.0)
+    for m in range(nb.count[i]):
+        j = nb.neighbours[m, i]
+        if nb.kind[j] != FLUID:
+            continue
+        r3 = x[j] - xi
+        d = wp.length(r3)
+        w = weight(d, support.re, support.weight_kind)
+        if w > 0.0:
+            r = wp.vec2(r3[0], r3[1])
+            dvj = v[j] - vi
+            s = w / (d * d)
+            g += s * wp.outer(wp.vec2(dvj[0], dvj[1]), r)
+            c += s * wp.outer(r, r)
+    trace = c[0, 0] + c[1, 1]
+    if wp.determinant(c) <= 1.0e-3 * trace * trace / 4.0:  # the pressure gradient's test (kernels/operators.py) in 2D
+        dv[i] = wp.vec3(0.0)
+        return
+    u = g * wp.inverse(c) * wp.vec2(dri[0], dri[1])
+    dv[i] = wp.vec3(u[0], u[1], 0.0)
+
+
+@wp.kernel
+def apply_shift_with_velocity(kind: wp.array(dtype=wp.int32), shift: wp.array(dtype=wp.vec3),
+                              dv: wp.array(dtype=wp.vec3), x: wp.array(dtype=wp.vec3), v: wp.array(dtype=wp.vec3)):
+    """x += dr and v += dv, fluid only (the velocity carried to where the particle now is)."""
+    i = wp.tid()
+    if kind[i] == FLUID:
+        x[i] = x[i] + shift[i]
+        v[i] = v[i] + dv[i]

@@ -92,3 +92,52 @@ def test_tangential_only_at_the_surface_and_bounded(device):
     assert -0.3 * abs(dr[i, 0]) < dr[i, 1] <= 1e-9 * L0
     bounded = shift_of(device, x, 100.0 * v, surface=top, max_shift=0.05 * L0)
     assert np.linalg.norm(bounded, axis=1).max() <= 0.05 * L0 * (1 + 1e-5)
+
+
+def shifted_velocity_of(device, x, v, shift, kind):
+    nl = NeighbourList(len(x), (RE + 0.5) * L0, 120, x.min(0) - L0, x.max(0) + L0, device)
+    xa = wp.array(x.astype(np.float32), dtype=wp.vec3, device=device)
+    nl.build(xa)
+    arrays = [wp.array(a.astype(t), dtype=d, device=device)
+              for a, t, d in ((v, np.float32, wp.vec3), (shift, np.float32, wp.vec3), (kind, np.int32, wp.int32))]
+    va, sa, ka = arrays
+    dv = wp.zeros(len(x), dtype=wp.vec3, device=device)
+    wp.launch(shk.shifted_velocity, len(x), inputs=[nl.view(xa, ka), va, sa, support(RE * L0, 0, 1.0)],
+              outputs=[dv], device=device)
+    xs, vs = wp.clone(xa), wp.clone(va)
+    wp.launch(shk.apply_shift_with_velocity, len(x), inputs=[ka, sa, dv], outputs=[xs, vs], device=device)
+    return dv.numpy().astype(float), xs.numpy().astype(float), vs.numpy().astype(float)
+
+
+def test_a_shifted_particle_takes_the_velocity_where_it_lands(device):
+    """In a linear velocity field v = v0 + A x a shifted fluid particle's correction is A dr, exactly, in the water
+    and on its free surface (a one-sided neighbourhood); walls' velocities are not read, unshifted particles and
+    walls are not changed."""
+    x = lattice_block(NX, NY, L0)
+    x[:, :2] += np.random.default_rng(3).uniform(-0.1, 0.1, (len(x), 2)) * L0  # a disordered arrangement
+    grad = np.array([[0.7, -1.3], [2.1, -0.7]])  # 1/s; divergence-free like the water's
+    v = np.zeros_like(x)
+    v[:, :2] = np.array([0.2, -0.1]) + x[:, :2] @ grad.T
+    kind = np.zeros(len(x), np.int32)
+    bottom = x[:, 1] < x[:, 1].min() + 1.5 * L0
+    kind[bottom] = 1  # a wall: its velocity (set off the field) must not enter
+    v[bottom, :2] = 5.0
+    shift = np.zeros_like(x)
+    moved = ~bottom & (np.arange(len(x)) % 3 == 0)
+    shift[moved, :2] = np.random.default_rng(4).uniform(-0.05, 0.05, (moved.sum(), 2)) * L0
+    dv, xs, vs = shifted_velocity_of(device, x, v, shift, kind)
+    inside = x[:, 0] > x[:, 0].min() + 3.5 * L0  # the test block's left and right edges: fine too, but
+    inside &= x[:, 0] < x[:, 0].max() - 3.5 * L0  # kept to the part whose neighbourhood spans the plane well
+    top = moved & inside & (x[:, 1] > x[:, 1].max() - 0.5 * L0)
+    assert top.sum() >= 2
+    near_wall = moved & inside & (x[:, 1] < x[:, 1].min() + 3 * L0)  # the wall within reach: left out, one-sided
+    assert near_wall.sum() >= 2
+    check = moved & inside
+    expected = shift[:, :2] @ grad.T
+    scale = np.abs(expected[check]).max()
+    np.testing.assert_allclose(dv[check, :2], expected[check], atol=2e-4 * scale)
+    np.testing.assert_allclose(dv[top, :2], expected[top], atol=2e-4 * scale)  # the surface: one-sided
+    np.testing.assert_allclose(dv[near_wall, :2], expected[near_wall], atol=2e-4 * scale)
+    assert np.all(dv[~moved] == 0.0)
+    np.testing.assert_allclose(xs, x + shift, atol=1e-6 * L0)
+    np.testing.assert_allclose(vs[:, :2], v[:, :2] + dv[:, :2], atol=1e-6)
