@@ -38,10 +38,6 @@ def test_shifting_runs_after_the_corrector_when_asked(monkeypatch):
     s, names = launched_kernels(monkeypatch, SMALL + "\n[shifting]\nenabled = true\n")
     assert s.stage_names[s.stage_names.index("corrector") + 1] == "shifting"
     assert shk.shifting_displacement.key in names and shk.apply_shift.key in names
-    assert shk.shifted_velocity.key not in names  # the velocity correction is off unless asked
-    s, names = launched_kernels(monkeypatch, SMALL + "\n[shifting]\nenabled = true\nvelocity_correction = true\n")
-    assert shk.shifted_velocity.key in names and shk.apply_shift_with_velocity.key in names
-    assert shk.apply_shift.key not in names
 
 
 def test_inviscid_scene_without_collision_launches_no_such_kernel(monkeypatch):

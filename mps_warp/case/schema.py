@@ -200,8 +200,6 @@ SECTIONS: dict[str, tuple[str, list[Key]]] = {
         _k("near_surface", "float", 0.97, "Below this number density (times n0) a particle's support is cut by the "
            "free surface and only the tangential part of its shift is applied (as at a surface particle).", "n0",
            low=0.0, high=1.0),
-        _k("velocity_correction", "bool", False, "Give a shifted particle the velocity where it lands, v += (grad v) "
-           "dr (grad v from its fluid neighbours, first-order corrected); off: it keeps its own.", ""),
     ]),
     "walls": ("Wall model: layers of wall particles in the PPE, dummy layers behind them.", [
         _k("wall_layers", "int", 1, "Layers of wall particles that take part in the PPE (their pressure is "

@@ -447,12 +447,7 @@ class Solver:
         s = self.state
         self._launch(shk.shifting_displacement, [self._view(), s.v, s.surface, s.n, self.ops.shifting_support,
                                                  self.ops.shifting, *self._clock()], [self.work.shift])
-        if self.case.shifting.velocity_correction:
-            self._launch(shk.shifted_velocity, [self._view(), s.v, self.work.shift, self.ops.gradient],
-                         [self.work.dv])
-            self._launch(shk.apply_shift_with_velocity, [s.kind, self.work.shift, self.work.dv], [s.x, s.v])
-        else:
-            self._launch(shk.apply_shift, [s.kind, self.work.shift], [s.x])
+        self._launch(shk.apply_shift, [s.kind, self.work.shift], [s.x])
 
     def health(self, dt):
         s, w = self.state, self.work
@@ -470,7 +465,7 @@ class StageArrays:
     """The stages' work arrays, rewritten at every step (not state): the viscous acceleration (zero without
     viscosity), the pressure gradient, the velocity divergence, the PPE density term's number density
     (ppe.density_weight = "wendland"; unused with "mps", whose term reads n), the collision's and the shifting's
-    moves (dv: the collision's velocity change, then the shifted particles' velocity correction), and the health check's largest speed squared and counts [bad particles, surface particles] in the
+    moves, and the health check's largest speed squared and counts [bad particles, surface particles] in the
     domain's bounds."""
 
     def __init__(self, particles, device):
