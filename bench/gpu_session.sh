@@ -5,7 +5,7 @@
 #   bash bench/gpu_session.sh golden  # each golden case on CUDA against the CPU golden state; CUDA goldens in $OUT
 #   bash bench/gpu_session.sh ensemble # many scenes on one GPU: 1-16 paper rolling boxes at once (bench_ensemble.py)
 #   bash bench/gpu_session.sh rao     # the roll-RAO sweep at the paper's resolution (cases/sweeps/roll_rao.toml)
-#   bash bench/gpu_session.sh rao_restart # continue it (after a call's time limit)
+#   bash bench/gpu_session.sh rao_restart # continue it (after a call's time limit); RAO_TRIM=1: the members' histories too
 #   bash bench/gpu_session.sh waves   # issue 24's waves at 0.6-1.4 s at the paper's resolution (cases/sweeps/wave_periods.toml);
 #                                     # the density candidate: WAVES_OUT=/tmp/waves_row WAVES_SET="--set ppe.density_weight=wendland
 #                                     # --set ppe.density_radius=3.1 --set ppe.density_surface_row=true"
@@ -62,9 +62,11 @@ for what in "$@"; do
                | tail -30 | tee -a "$OUT/rao.txt"
              python3 -m mps_warp report /tmp/rao 2>&1 | grep -v Warning | tee -a "$OUT/rao.txt"
              cp /tmp/rao/sweep.csv /tmp/rao/sweep.json /tmp/rao/roll_rao.png "$OUT/" 2>/dev/null
-             mkdir -p /tmp/rao_trim && for m in /tmp/rao/members/*; do [ -f "$m/results.h5" ] && \
-               python3 bench/trim_results.py "$m/results.h5" "/tmp/rao_trim/$(basename "$m").h5" --keep-frames 0; done
-             tar -czf "$OUT/rao_members.tgz" -C /tmp rao_trim ;;
+             if [ -n "${RAO_TRIM:-}" ]; then  # the members' trimmed histories (the paper-scale tarball is too large to return)
+               mkdir -p /tmp/rao_trim && for m in /tmp/rao/members/*; do [ -f "$m/results.h5" ] && \
+                 python3 bench/trim_results.py "$m/results.h5" "/tmp/rao_trim/$(basename "$m").h5" --keep-frames 0; done
+               tar -czf "$OUT/rao_members.tgz" -C /tmp rao_trim
+             fi ;;
     waves|waves_restart)  # WAVES_OUT (default /tmp/waves) and WAVES_SET ("--set KEY=VALUE ...", e.g. the density candidate)
              w=${WAVES_OUT:-/tmp/waves}; tag=$(basename "$w")
              if [ "$what" = waves ]; then args="cases/sweeps/wave_periods.toml --out $w ${WAVES_SET:-}"; else args="--restart $w"; fi
