@@ -1,11 +1,11 @@
-"""Many scenes on one GPU: the throughput of N members stepped together (io/ensemble.py's rounds, a CUDA stream
-each) against one solo run, and each member's answers against its solo run.
+"""Many scenes on one GPU: the throughput of N members stepped together (a CUDA stream each; io/ensemble.py's
+pipelined schedule, or rounds with a barrier: --schedule) against one solo run, and each member's answers against its solo run.
 
     python bench/bench_ensemble.py --device cuda --case cases/rolling_box.toml --members 1,2,4,8,16 --steps 200
 
 The members are the case at wave periods spread over --periods (e.g. 0.6-1.4 s), made once for the largest N (the
 device memory a member takes, from the device's free memory before and after); for each N the first N of them are
-stepped --warmup rounds (the first plain, the second captured), then --steps rounds timed; the table gives
+stepped --warmup rounds (the first plain, the second captured), then --steps rounds timed, each schedule in turn; the table gives
 particle-steps per second and the speed-up over the solo run (the case at T = 0.8 s on the device's default stream,
 timed the same way).
 --check S: afterwards S members of the largest N are compared with solo runs of their cases over the same steps,
@@ -42,20 +42,35 @@ def make(case_path, overrides, periods, device, streams: bool):
     return solvers
 
 
-def rounds(solvers, n: int) -> list:
-    infos = []
+def rounds(solvers, n: int) -> None:
+    """n rounds with a barrier: every member's step queued, then every one completed."""
     for _ in range(n):
         for s in solvers:
             s.begin_step()
-        infos.append([s.end_step() for s in solvers])
-    return infos
+        for s in solvers:
+            s.end_step()
 
 
-def timed(solvers, warmup: int, steps: int) -> float:
-    rounds(solvers, warmup)
+def pipelined(solvers, n: int) -> None:
+    """n steps of each member as io/ensemble.py's run_together steps them: a member's next step is queued as soon
+    as its last one has been completed."""
+    for s in solvers:
+        s.begin_step()
+    for r in range(n):
+        for s in solvers:
+            s.end_step()
+            if r < n - 1:
+                s.begin_step()
+
+
+SCHEDULES = {"rounds": rounds, "pipelined": pipelined}
+
+
+def timed(solvers, warmup: int, steps: int, schedule: str = "pipelined") -> float:
+    SCHEDULES[schedule](solvers, warmup)
     wp.synchronize_device(solvers[0].device)
     t0 = time.perf_counter()
-    rounds(solvers, steps)
+    SCHEDULES[schedule](solvers, steps)
     wp.synchronize_device(solvers[0].device)
     return time.perf_counter() - t0
 
@@ -69,6 +84,8 @@ def main(argv=None) -> None:
     p.add_argument("--periods", default="0.6,1.4", help="the members' wave periods spread over LOW,HIGH [s]")
     p.add_argument("--steps", type=int, default=100)
     p.add_argument("--warmup", type=int, default=10)
+    p.add_argument("--schedule", default="pipelined", help="comma-separated: pipelined (the sweep's) and/or rounds "
+                   "(a barrier after every round, the sweep's until 2026-12-24), timed alternately for each N")
     p.add_argument("--check", type=int, default=2, help="members of the largest N compared with solo runs")
     args = p.parse_args(argv)
     device = wp.get_device(args.device)
@@ -84,19 +101,24 @@ def main(argv=None) -> None:
     print(f"solo ({args.case} at T = 0.8 s, {particles:,} particles, default stream): "
           f"{solo_time / args.steps * 1e3:.3f} ms a step, {solo_rate:,.0f} particle-steps/s", flush=True)
     del solo
-    print(f"| date | device | members | ms a round | particle-steps/s | speed-up over solo | memory a member "
+    schedules = args.schedule.split(",")
+    for schedule in schedules:
+        if schedule not in SCHEDULES:
+            p.error(f"--schedule {schedule!r}: expected {' or '.join(SCHEDULES)}")
+    print(f"| date | device | members | schedule | ms a round | particle-steps/s | speed-up over solo | memory a member "
           f"[MiB] |")
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     largest = max(counts)
     periods = [round(float(v), 4) for v in (np.linspace(low, high, largest) if largest > 1 else [0.8])]
     before = free_memory(device)
     everyone = make(args.case, overrides, periods, device, streams=True)
     memory = (before - free_memory(device)) / largest / 2**20 if device.is_cuda else float("nan")
     for n in counts:
-        wall = timed(everyone[:n], args.warmup, args.steps)
-        rate = n * particles * args.steps / wall
-        print(f"| {datetime.date.today()} | {name} | {n} | {wall / args.steps * 1e3:.3f} | {rate:,.0f} | "
-              f"{rate / solo_rate:.2f} | {memory:.0f} |", flush=True)
+        for schedule in schedules:
+            wall = timed(everyone[:n], args.warmup, args.steps, schedule)
+            rate = n * particles * args.steps / wall
+            print(f"| {datetime.date.today()} | {name} | {n} | {schedule} | {wall / args.steps * 1e3:.3f} | "
+                  f"{rate:,.0f} | {rate / solo_rate:.2f} | {memory:.0f} |", flush=True)
     if args.check <= 0:
         return
     for k in sorted({0, largest - 1})[: args.check]:
