@@ -62,10 +62,11 @@ for what in "$@"; do
                | tail -30 | tee -a "$OUT/rao.txt"
              python3 -m mps_warp report /tmp/rao 2>&1 | grep -v Warning | tee -a "$OUT/rao.txt"
              cp /tmp/rao/sweep.csv /tmp/rao/sweep.json /tmp/rao/roll_rao.png "$OUT/" 2>/dev/null
-             if [ -n "${RAO_TRIM:-}" ]; then  # the members' trimmed histories (the paper-scale tarball is too large to return)
+             if [ -n "${RAO_TRIM:-}" ]; then  # the members' trimmed histories, four to a tarball (16 MiB a file return)
                mkdir -p /tmp/rao_trim && for m in /tmp/rao/members/*; do [ -f "$m/results.h5" ] && \
                  python3 bench/trim_results.py "$m/results.h5" "/tmp/rao_trim/$(basename "$m").h5" --keep-frames 0; done
-               tar -czf "$OUT/rao_members.tgz" -C /tmp rao_trim
+               (cd /tmp/rao_trim && ls *.h5 | split -l 4 - /tmp/rao_group_ && for g in /tmp/rao_group_*; do
+                  tar -czf "$OUT/rao_members_$(basename "$g").tgz" $(cat "$g"); done; ls -l "$OUT"/rao_members_*)
              fi ;;
     waves|waves_restart)  # WAVES_OUT (default /tmp/waves) and WAVES_SET ("--set KEY=VALUE ...", e.g. the density candidate)
              w=${WAVES_OUT:-/tmp/waves}; tag=$(basename "$w")
