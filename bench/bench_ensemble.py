@@ -1,13 +1,14 @@
-"""Many scenes on one GPU: the throughput of N members stepped together (a CUDA stream each; io/ensemble.py's
-pipelined schedule, or rounds with a barrier: --schedule) against one solo run, and each member's answers against its solo run.
+"""Many scenes on one GPU: the throughput of N members stepped together (a CUDA stream each; io/ensemble.py's pipelined
+schedule, or rounds with a barrier: --schedule) against one solo run, and each member's answers against its solo
+run.
 
     python bench/bench_ensemble.py --device cuda --case cases/rolling_box.toml --members 1,2,4,8,16 --steps 200
 
 The members are the case at wave periods spread over --periods (e.g. 0.6-1.4 s), made once for the largest N (the
 device memory a member takes, from the device's free memory before and after); for each N the first N of them are
-stepped --warmup rounds (the first plain, the second captured), then --steps rounds timed, each schedule in turn; the table gives
-particle-steps per second and the speed-up over the solo run (the case at T = 0.8 s on the device's default stream,
-timed the same way).
+stepped --warmup rounds (the first plain, the second captured), then --steps rounds timed, each schedule in turn;
+the table gives particle-steps per second and the speed-up over the solo run (the case at T = 0.8 s on the device's
+default stream, timed the same way).
 --check S: afterwards S members of the largest N are compared with solo runs of their cases over the same steps,
 field by field (on one device the same solver code gives the same numbers: bit for bit is expected).
 """
@@ -105,8 +106,8 @@ def main(argv=None) -> None:
     for schedule in schedules:
         if schedule not in SCHEDULES:
             p.error(f"--schedule {schedule!r}: expected {' or '.join(SCHEDULES)}")
-    print(f"| date | device | members | schedule | ms a round | particle-steps/s | speed-up over solo | memory a member "
-          f"[MiB] |")
+    print("| date | device | members | schedule | ms a round | particle-steps/s | speed-up over solo | "
+          "memory a member [MiB] |")
     print("|---|---|---|---|---|---|---|---|")
     largest = max(counts)
     periods = [round(float(v), 4) for v in (np.linspace(low, high, largest) if largest > 1 else [0.8])]
