@@ -115,12 +115,15 @@ class Simulation:
 
 def sweep(path: str | Path, out: str | Path | None = None, device: str | None = None, parallel: int | None = None,
           dask: bool = False, scheduler: str | None = None, workers: int | None = None, restart: bool = False,
-          overrides: list[str] | None = None, progress: bool = False, log=print) -> list[dict]:
+          overrides: list[str] | None = None, progress: bool = False, log=print,
+          members: str | None = None) -> list[dict]:
     """Run a sweep file (mps_warp/sweep.py) into `out`, its base case changed by `overrides` (`--set`) for every
-    member; or with restart=True continue the sweep in the folder `path`. The table's rows (one dict per member:
-    varied keys, status, wall time, headline figures)."""
+    member; or with restart=True continue the sweep in the folder `path`. `members` ('2,3', '0-3'): only those
+    members now, the rest left for a restart. The table's rows (one dict per ended member: varied keys, status,
+    wall time, headline figures)."""
     if restart:
-        return restart_sweep(path, device, parallel, dask or None, scheduler, workers, progress=progress, log=log)
+        return restart_sweep(path, device, parallel, dask or None, scheduler, workers, progress=progress, log=log,
+                             members=members)
     return run_sweep(load_sweep(path, overrides), out, device, parallel, dask or None, scheduler, workers,
-                     progress=progress, log=log)
+                     progress=progress, log=log, members=members)
 

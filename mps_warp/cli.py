@@ -61,6 +61,8 @@ def _parser() -> argparse.ArgumentParser:
                     help="submit the members to the Dask scheduler at ADDRESS (e.g. tcp://host:8786)")
     sw.add_argument("--workers", type=int, default=None, metavar="N", help="local Dask cluster: N workers")
     sw.add_argument("--restart", default=None, metavar="DIR", help="continue the interrupted sweep in DIR")
+    sw.add_argument("--members", default=None, metavar="LIST", help="run only these members now (indices: 2,3 or "
+                    "0-3); the others are left for a later --restart")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
 
@@ -129,12 +131,13 @@ def _sweep(args) -> int:
             raise CaseError("--restart DIR continues the sweep in DIR with its own sweep file: give no SWEEP, --set "
                             "or --out with it")
         rows = api.sweep(args.restart, device=args.device, parallel=args.parallel, dask=args.dask,
-                         scheduler=args.scheduler, workers=args.workers, restart=True, progress=not args.no_progress)
+                         scheduler=args.scheduler, workers=args.workers, restart=True, progress=not args.no_progress,
+                         members=args.members)
     else:
         if args.sweep is None:
             raise CaseError("mps-warp sweep: give a SWEEP file (or --restart DIR)")
         rows = api.sweep(args.sweep, args.out, args.device, args.parallel, args.dask, args.scheduler, args.workers,
-                         overrides=args.overrides, progress=not args.no_progress)
+                         overrides=args.overrides, progress=not args.no_progress, members=args.members)
     return 0 if all(r["status"] == "complete" for r in rows) else EXIT_RUN_FAILED
 
 

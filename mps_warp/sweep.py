@@ -23,6 +23,7 @@ import itertools
 import json
 import math
 import os
+import re
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -230,11 +231,28 @@ def validate_members(sweep: Sweep, log=print) -> None:
 
 
 # -- running it --------------------------------------------------------------------------------------------------
+def parse_member_list(text: str, count: int) -> list[int]:
+    """'2,3' or '0-3' or '0-1,6' -> the member indices; CaseError naming --members and the valid range."""
+    out: list[int] = []
+    for part in str(text).split(","):
+        part = part.strip()
+        m = re.fullmatch(r"(\d+)(?:-(\d+))?", part)
+        if not m:
+            raise CaseError(f"--members {text!r}: expected indices such as 2,3 or 0-3 (members 0-{count - 1})")
+        low, high = int(m.group(1)), int(m.group(2) or m.group(1))
+        if low > high or high >= count:
+            raise CaseError(f"--members {text!r}: {part} is not within the sweep's members 0-{count - 1}")
+        out.extend(i for i in range(low, high + 1) if i not in out)
+    return out
+
+
 def run_sweep(sweep: Sweep, out: str | Path | None = None, device: str | None = None, parallel: int | None = None,
               dask: bool | None = None, scheduler: str | None = None, workers: int | None = None,
-              progress: bool = True, log=print) -> list[dict]:
-    """Validate every member, then run them into OUT (default runs/<sweep name>); the table's rows."""
+              progress: bool = True, log=print, members: str | None = None) -> list[dict]:
+    """Validate every member, then run them into OUT (default runs/<sweep name>); the table's rows. `members`
+    ('2,3', '0-3'): run only those now (the manifest holds them all; `restart_sweep` runs the rest)."""
     validate_members(sweep, log)
+    only = parse_member_list(members, len(sweep.members)) if members is not None else None
     folder = Path(out) if out is not None else Path("runs") / sweep.name
     from .io.run import usable_folder
 
@@ -250,13 +268,14 @@ def run_sweep(sweep: Sweep, out: str | Path | None = None, device: str | None = 
     (folder / MEMBERS).mkdir(exist_ok=True)
     (folder / "sweep.toml").write_text(sweep.text)
     write_manifest(folder, manifest)
-    return _run(sweep, folder, options, {}, progress, log)
+    return _run(sweep, folder, options, {}, progress, log, only)
 
 
 def restart_sweep(folder: str | Path, device: str | None = None, parallel: int | None = None,
                   dask: bool | None = None, scheduler: str | None = None, workers: int | None = None,
-                  progress: bool = True, log=print) -> list[dict]:
-    """Continue the sweep in `folder`: ended members are kept, the others continue from their checkpoints."""
+                  progress: bool = True, log=print, members: str | None = None) -> list[dict]:
+    """Continue the sweep in `folder`: ended members are kept, the others (or of them those in `members`, e.g.
+    '4-7') continue from their checkpoints or start."""
     folder = Path(folder)
     path = folder / MANIFEST
     if not path.exists():
@@ -265,6 +284,7 @@ def restart_sweep(folder: str | Path, device: str | None = None, parallel: int |
     sweep = parse_sweep(manifest["text"], manifest["path"])
     sweep.members = [Member(m["index"], m["values"], m["folder"], m["overrides"], m["end_time"])
                      for m in manifest["members"]]
+    only = parse_member_list(members, len(sweep.members)) if members is not None else None
     options = _options(sweep, device, parallel, dask, scheduler, workers, defaults=manifest["options"])
     previous = {int(row["index"]): row for row in read_table(folder)}
     kept = {i: row for i, row in previous.items() if row["status"] in ("complete", "failed")}
@@ -273,7 +293,7 @@ def restart_sweep(folder: str | Path, device: str | None = None, parallel: int |
             del kept[i]
     log(f"mps-warp: sweep {sweep.name}: restarting; {len(kept)} of {len(sweep.members)} members ended before, "
         "the others continue from their checkpoints")
-    return _run(sweep, folder, options, kept, progress, log)
+    return _run(sweep, folder, options, kept, progress, log, only)
 
 
 def _options(sweep: Sweep, device, parallel, dask, scheduler, workers, defaults: dict | None = None) -> dict:
@@ -302,11 +322,12 @@ def member_spec(sweep: Sweep, folder: Path, member: Member, options: dict) -> di
             "device": options["device"], "checkpoint_every": options["checkpoint_every"], "index": member.index}
 
 
-def _run(sweep: Sweep, folder: Path, options: dict, kept: dict, progress: bool, log) -> list[dict]:
+def _run(sweep: Sweep, folder: Path, options: dict, kept: dict, progress: bool, log, only=None) -> list[dict]:
     rows = dict(kept)
-    todo = [m for m in sweep.members if m.index not in rows]
-    total = sum(m.end_time or sweep.member_case(m).time.end for m in sweep.members)
-    done_time = sum(sweep.members[i].end_time for i in rows)
+    chosen = [m for m in sweep.members if only is None or m.index in only]
+    todo = [m for m in chosen if m.index not in rows]
+    total = sum(m.end_time or sweep.member_case(m).time.end for m in chosen)
+    done_time = sum(m.end_time for m in chosen if m.index in rows)
     bar = _progress_bar(total, progress, len(sweep.members))
     state = {"done": len(rows), "failed": sum(1 for r in rows.values() if r["status"] != "complete")}
 
@@ -340,6 +361,10 @@ def _run(sweep: Sweep, folder: Path, options: dict, kept: dict, progress: bool, 
     complete = sum(1 for r in rows.values() if r["status"] == "complete")
     log(f"mps-warp: sweep {sweep.name}: {complete} of {len(sweep.members)} members complete; table: "
         f"{folder / TABLE}")
+    left = [m.index for m in sweep.members if m.index not in rows]
+    if left:
+        log(f"mps-warp: sweep {sweep.name}: members {', '.join(map(str, left))} not run yet: mps-warp sweep "
+            f"--restart {folder}")
     return [rows[i] for i in sorted(rows)]
 
 

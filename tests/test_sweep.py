@@ -111,6 +111,22 @@ def test_a_killed_sweep_resumes_and_loses_nothing(tmp_path, solo):
         assert f.attrs["restarted_at_step"] > 0  # member 1 went on from its checkpoint
 
 
+def test_some_members_now_the_rest_on_restart(tmp_path, solo, capsys):
+    """--members runs a subset (the manifest holds every member); --restart runs the rest; each its solo run."""
+    out = tmp_path / "sweep"
+    path = write(tmp_path, SWEEP)
+    assert main(["sweep", path, "--out", str(out), "--no-progress", "--members", "0,2", "--parallel", "2"]) == 0
+    assert [int(r["index"]) for r in read_table(out)] == [0, 2]
+    assert "members 1 not run yet" in capsys.readouterr().out
+    assert main(["sweep", "--restart", str(out), "--no-progress", "--members", "3"]) == 2  # no such member
+    assert "within the sweep's members 0-2" in capsys.readouterr().err
+    assert main(["sweep", "--restart", str(out), "--no-progress"]) == 0
+    rows = read_table(out)
+    assert [r["status"] for r in rows] == ["complete"] * 3
+    for row, alone in zip(rows, solo):
+        assert_same_results(out / row["folder"], alone)
+
+
 @pytest.mark.parametrize("edit,needle", [
     (('"physics.viscosity"', '"physics.viscosty"'), "unknown key 'viscosty'"),
     (("[1.0e-6, 1.0e-4, 1.0e-3]", "[1.0e-6, -1.0]"), "member 1"),
