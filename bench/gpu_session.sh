@@ -5,8 +5,8 @@
 #   bash bench/gpu_session.sh golden  # each golden case on CUDA against the CPU golden state; CUDA goldens in $OUT
 #   bash bench/gpu_session.sh ensemble # many scenes on one GPU: 1-16 paper rolling boxes at once (bench_ensemble.py)
 #   bash bench/gpu_session.sh rao     # the roll-RAO sweep at the paper's resolution (cases/sweeps/roll_rao.toml)
-#   bash bench/gpu_session.sh rao_restart # continue it (after a call's time limit); RAO_TRIM=1: the members' histories too;
-#                                     # RAO_MEMBERS=2-5: only those members (the rest in another session)
+#   bash bench/gpu_session.sh rao_restart # continue it (after a call's time limit); RAO_TRIM=1: the members' histories
+#                                     # too; RAO_MEMBERS=2-5: only those members (the rest in another session)
 #   bash bench/gpu_session.sh waves   # issue 24's waves at 0.6-1.4 s at the paper's resolution (cases/sweeps/wave_periods.toml);
 #                                     # the density candidate: WAVES_OUT=/tmp/waves_row WAVES_SET="--set ppe.density_weight=wendland
 #                                     # --set ppe.density_radius=3.1 --set ppe.density_surface_row=true"
