@@ -37,6 +37,7 @@
 #   bash bench/gpu_session.sh latency # one dependent launch in a CUDA graph (bench/bench_latency.py)
 #   bash bench/gpu_session.sh rollstep # the paper rolling box for 30 steps (bench_step.py --case)
 #   bash bench/gpu_session.sh runloop  # the paper rolling box's first second through the run loop, host pieces timed
+#   bash bench/gpu_session.sh study_case # error against run time: the paper tank as shipped at 0.02 / 0.01 / 0.004 m, 8 s
 #   bash bench/gpu_session.sh study   # error against run time: the paper tank at l0 = 0.02 and 0.01 m, both forms, 8 s
 # The machine has no pyvista and `pip install -e .` does not map mps_warp.kernels there: the tree is used as it is
 # (PYTHONPATH; mps_warp finds its kernels/ folder itself).
@@ -157,6 +158,11 @@ for what in "$@"; do
                 timeout 200 python3 bench/standing_wave.py --device cuda --spacing $l0 ${STANDING_SET:-} 2>&1 | grep '^|' \
                   | tee -a "$OUT/standing.txt"
               done ;;
+    study_case) for l0dt in ${STUDY_SPACINGS:-0.02:0.0009:100 0.01:0.00064:130 0.004:0.0004:300}; do  # l0:dt:limit [s]
+             l0=${l0dt%%:*}; rest=${l0dt#*:}; dt=${rest%%:*}; lim=${rest#*:}  # the paper tank as shipped, 8 s, alone
+             run_case "wave_case_l0$l0" cases/wave_tank.toml $lim "--set particles.spacing=$l0 --set time.dt=$dt --set time.end=8"
+             python3 -m mps_warp report "/tmp/runs/wave_case_l0$l0" 2>&1 | grep -v Warning | tee -a "$OUT/study_case.txt"
+           done ;;
     study) for form in symmetric_relative symmetric; do  # (before 2026-12-14: the former radii 2.1 / 4.0 l0)
              run_case "wave_l0.02_$form" cases/wave_tank.toml 120 "--set particles.spacing=0.02 --set time.dt=0.0009 --set time.end=8 --set mps.gradient=$form"
              run_case "wave_l0.01_$form" cases/wave_tank.toml 200 "--set particles.spacing=0.01 --set time.dt=0.00064 --set time.end=8 --set mps.gradient=$form"

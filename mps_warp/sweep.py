@@ -261,6 +261,12 @@ def run_sweep(sweep: Sweep, out: str | Path | None = None, device: str | None = 
         raise CaseError(f"{str(folder)!r} already holds a sweep ({MANIFEST}): continue it with "
                         f"mps-warp sweep --restart {folder}, or give another --out")
     options = _options(sweep, device, parallel, dask, scheduler, workers)
+    start_folder(sweep, folder, options)
+    return _run(sweep, folder, options, {}, progress, log, only)
+
+
+def start_folder(sweep: Sweep, folder: Path, options: dict) -> None:
+    """Write the sweep's manifest (every member, its overrides and folder), its text and the members' folder."""
     manifest = {"name": sweep.name, "path": sweep.path, "text": sweep.text, "options": options,
                 "created": time.strftime("%Y-%m-%dT%H:%M:%S"),
                 "members": [{"index": m.index, "values": m.values, "folder": m.folder, "overrides": m.overrides,
@@ -268,7 +274,6 @@ def run_sweep(sweep: Sweep, out: str | Path | None = None, device: str | None = 
     (folder / MEMBERS).mkdir(exist_ok=True)
     (folder / "sweep.toml").write_text(sweep.text)
     write_manifest(folder, manifest)
-    return _run(sweep, folder, options, {}, progress, log, only)
 
 
 def restart_sweep(folder: str | Path, device: str | None = None, parallel: int | None = None,

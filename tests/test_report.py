@@ -92,6 +92,24 @@ def test_many_gauges_separate_incident_and_reflected_waves_of_another_length():
     assert fixed.incident_height < 0.97 * 0.028
 
 
+def test_the_wavenumber_fit_does_not_take_the_gauges_alias():
+    """Gauges 0.25 m apart under the 0.6 s wave (L = 0.56 m: 0.445 L apart, the row's Nyquist wavenumber pi / 0.25 is
+    1.12 x theory's k). An incident wave of wavenumber k' reads at the gauges exactly as a reflected one of 2 pi / 0.25
+    - k', 1.28 x theory's k, inside the fit's +-30 %: the fit must stay on k's side of pi / 0.25, or it swaps the
+    incident and the reflected wave (the paper tank's 0.6 s member read -98.9 %)."""
+    wave = PistonWave(height=0.0163, period=0.6, depth=0.9, ramp_periods=2.0)
+    rng = np.random.default_rng(5)
+    t = np.arange(0, 10, 2e-3)
+    k, w = 0.964 * wave.k, wave.omega  # a wave 3.6 % long, as measured: its alias lies next to the search's grid
+    xs = 1.0 + 0.25 * np.arange(7)
+    etas = [0.0075 * np.cos(k * x - w * t + 0.4) + 0.1 * 0.0075 * np.cos(-k * x - w * t + 1.9)
+            + 0.0005 * rng.standard_normal(t.size) for x in xs]
+    fit = separate(t, etas, xs, wave, (2.0, 9.5), fit_k=True)
+    assert fit.k == pytest.approx(k, rel=3e-3)
+    assert fit.incident_height == pytest.approx(0.015, rel=0.01)
+    assert fit.reflection == pytest.approx(0.1, abs=0.01)
+
+
 def test_reflection_point_and_the_period_after_arrival():
     """The reflection point: where the slope's depth is half a wavelength, between the toe and the shoreline; the
     period over a record that a reflection of the same frequency joins is the paddle's within the phase the joining

@@ -146,11 +146,31 @@ class Separation:
     k: float  # the wavenumber the fit used [1/m]
 
 
+def alias_free_range(xs, k: float, margin: float = 0.05) -> tuple[float, float]:
+    """The wavenumbers the gauges at xs tell apart from their aliases, around k. Gauges on a common spacing d read a
+    wave e^{ik'x} exactly as e^{-i(2 pi n / d - k')x}: an incident wave as a reflected one mirrored at a multiple of
+    pi / d. So the fit of the wavenumber stays between the two multiples of pi / d around k, less `margin` of pi / d
+    at either end (where the incident and the reflected columns become one). (0, inf) for gauges with no common
+    spacing."""
+    xs = np.sort(np.asarray(xs, dtype=float))
+    gaps = np.diff(xs)
+    if gaps.size == 0 or gaps.min() <= 0:
+        return 0.0, math.inf
+    for n in range(1, 9):  # the largest common spacing: the smallest gap or a fraction of it
+        d = gaps.min() / n
+        steps = (xs - xs[0]) / d
+        if np.allclose(steps, np.round(steps), atol=1e-6):
+            nyquist = math.pi / d
+            cell = math.floor(k / nyquist)
+            return (cell + margin) * nyquist, (cell + 1 - margin) * nyquist
+    return 0.0, math.inf
+
+
 def separate(t, etas, xs, wave, window, k: float | None = None, fit_k: bool = False) -> Separation:
     """The first harmonic A(x) = a_I e^{ikx} + a_R e^{-ikx} fitted to the gauges' harmonics at the wave's frequency
     over the window (eta = Re[A e^{-i w t}]). k is linear theory's unless given; with fit_k (three or more gauges)
-    it is the one, within 30 % of theory's, that leaves the least residual, so that a simulated wave of another
-    length is still separated. Two gauges give the exact two-gauge solution of Goda & Suzuki (1976); more give the
+    it is the one, within 30 % of theory's and on theory's side of the gauges' aliases (alias_free_range), that
+    leaves the least residual, so that a simulated wave of another length is still separated. Two gauges give the exact two-gauge solution of Goda & Suzuki (1976); more give the
     least-squares one of Mansard & Funke (1980)."""
     sel = (t >= window[0]) & (t <= window[1])
     xs = np.asarray(xs, dtype=float)
@@ -165,7 +185,8 @@ def separate(t, etas, xs, wave, window, k: float | None = None, fit_k: bool = Fa
     if fit_k and len(xs) >= 3:
         from scipy.optimize import minimize_scalar
 
-        grid = np.linspace(0.7 * k, 1.3 * k, 121)
+        lo, hi = alias_free_range(xs, k)
+        grid = np.linspace(max(0.7 * k, lo), min(1.3 * k, hi), 121)
         k0 = grid[int(np.argmin([fit(kk)[2] for kk in grid]))]
         step = grid[1] - grid[0]
         k = float(minimize_scalar(lambda kk: fit(kk)[2], bounds=(k0 - step, k0 + step), method="bounded").x)
