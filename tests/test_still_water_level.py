@@ -2,21 +2,19 @@
 bench/mean_level.py).
 
 The columns: the paper tank's scheme (cases/wave_tank.toml) in 0.2 m x 0.9 m of still water, the paddle held, every
-gauge of the case moved into the column (0.06-0.14 m).
-- l0 = 0.02 m (45 spacings deep, 450 fluid particles, 2 s in 1,429 steps of 1.4 ms). The gauge reads where the water's
-  top row is (its mean over the run within 0.05 l0 of the top row's mean height + l0 / 2). Still water reading 0
-  within 0.1 l0 at every gauge and every step (issue 24's goal): with the density term's Wendland measure
-  (ppe.density_weight = "wendland", 2.1 l0) it does; with the case as shipped (eq. (6)'s n) it reads -0.18 l0, a
-  strict xfail, so that shipping a scheme that holds the level turns it into a failure to be unmarked.
-- l0 = 0.01 m (90 spacings deep, 1 s in 1,111 steps of 0.9 ms): the Lagrangian rows' vertical strain, fitted over the
-  whole column. The Wendland measure keeps it under 0.1 %; eq. (6)'s n spreads the water out by about 0.3 % within
-  the first second, as its weight reads the particles' disorder as compression (0.5 l0 of level at 225 rows, the
-  paper tank's +1.8 mm).
-- "wendland_row" (Wendland at 3.1 l0, the row under the surface compared with the lattice's row there,
-  ppe.density_surface_row): its gauges' means within 0.1 l0 over the second second; its 90-row strain under 0.1 %.
-Neither option is shipped: at 2.1 l0 the measure damps the deep coarse tank's wave (docs/wave_tank.md); the row
-option keeps the paper-scale 0.8 s wave (H200) but lowers the coarse tank's 0.6-1.1 s waves by 3-5 %, and the
-paper-scale wave-period sweep that decides has not run."""
+gauge of the case moved into the column (0.06-0.14 m), with the density term measured three ways:
+- "shipped": the case's own keys, the Wendland measure at 3.1 l0 with the row under the surface compared with the
+  lattice's row there (ppe.density_surface_row);
+- "wendland": the Wendland measure at 2.1 l0, without the row's comparison;
+- "eq6": eq. (6)'s number density (ppe.density_weight = "mps", the paper's and the coarse cases').
+At l0 = 0.02 m (45 spacings deep, 450 fluid particles, 2 s in 1,429 steps of 1.4 ms) the gauge reads where the
+water's top row is (its mean over the run within 0.05 l0 of the top row's mean height + l0 / 2), and issue 24's goal
+is still water read 0 within 0.1 l0: at every step with 2.1 l0; over the second second's means with the shipped
+measure (its readings scatter by up to 0.13 l0 at a step); eq. (6)'s n reads -0.18 l0, a strict xfail, so that a
+change that makes it hold is seen. At l0 = 0.01 m (90 spacings deep, 1 s in 1,111 steps of 0.9 ms) the Lagrangian
+rows' vertical strain, fitted over the whole column: the Wendland measures keep it under 0.1 %, eq. (6)'s n spreads
+the water out by about 0.3 % within the first second, as its weight reads the particles' disorder as compression
+(0.5 l0 of level at 225 rows, +1.8 mm at the paper tank's gauges before the paper tank shipped the measure)."""
 
 import os
 
@@ -66,8 +64,9 @@ def run_column(case):
     return np.array(gauges), np.array(row), strain
 
 
-SCHEMES = {"shipped": [], "wendland": ["ppe.density_weight=wendland"],
-           "wendland_row": ["ppe.density_weight=wendland", "ppe.density_radius=3.1", "ppe.density_surface_row=true"]}
+SCHEMES = {"shipped": [],
+           "wendland": ["ppe.density_weight=wendland", "ppe.density_radius=2.1", "ppe.density_surface_row=false"],
+           "eq6": ["ppe.density_weight=mps", "ppe.density_surface_row=false"]}
 
 
 @pytest.fixture(scope="module", params=list(SCHEMES))
@@ -85,13 +84,13 @@ def test_gauge_reads_the_top_row_in_still_water(column):
 
 def test_still_water_reads_zero_at_the_gauges(column, request):
     scheme, (gauges, _, _) = column
-    if scheme == "shipped":
+    if scheme == "eq6":
         request.applymarker(pytest.mark.xfail(strict=True, reason="eq. (6)'s n in the density term: the top row "
                                               "sinks 0.12-0.20 l0 at 45 rows (docs/wave_tank.md)"))
     late = gauges[len(gauges) // 2:].mean(axis=0)
     print(f"\n{scheme} at l0 = 0.02 m: readings {gauges.min():+.3f} to {gauges.max():+.3f} l0 over 2 s, means over "
           f"the second {late.min():+.3f} to {late.max():+.3f}")
-    if scheme == "wendland_row":  # Wendland at 3.1 l0, the row under the surface compared with the lattice's: its
+    if scheme == "shipped":  # Wendland at 3.1 l0, the row under the surface compared with the lattice's: its
         # readings scatter by up to 0.13 l0 at a step, so the goal holds for the means (without the row's
         # comparison, 3.1 l0 reads -0.10 l0 over the second)
         assert np.abs(late).max() < GOAL
@@ -99,14 +98,15 @@ def test_still_water_reads_zero_at_the_gauges(column, request):
         assert np.abs(gauges).max() < GOAL
 
 
-@pytest.mark.parametrize("weight", ["wendland", "wendland_row", "mps"])
+@pytest.mark.parametrize("weight", list(SCHEMES))
 def test_deep_still_water_keeps_its_volume(weight):
-    """90 rows of still water for 1 s: the Wendland measure keeps the column's height; eq. (6)'s n, as shipped, expands
-    it (the cause of the paper-scale tank's +1.8 mm), which shows that this test can tell the two apart."""
-    gauges, _, strain = run_column(column_case(DEEP, SCHEMES.get(weight, ["ppe.density_weight=mps"])))
+    """90 rows of still water for 1 s: the Wendland measures keep the column's height; eq. (6)'s n expands it (the
+    cause of the paper-scale tank's +1.8 mm before it shipped the Wendland measure), which shows that this test can
+    tell the two apart."""
+    gauges, _, strain = run_column(column_case(DEEP, SCHEMES[weight]))
     late = gauges[len(gauges) // 2:].mean(axis=0)
     print(f"\n{weight}: vertical strain {strain * 100:+.3f} %, gauges' mean {late.mean():+.3f} l0 over 0.5-1 s")
-    if weight != "mps":
+    if weight != "eq6":
         assert abs(strain) < STRAIN
         assert np.abs(late).max() < GOAL
     else:
