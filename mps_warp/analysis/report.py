@@ -170,8 +170,8 @@ def separate(t, etas, xs, wave, window, k: float | None = None, fit_k: bool = Fa
     """The first harmonic A(x) = a_I e^{ikx} + a_R e^{-ikx} fitted to the gauges' harmonics at the wave's frequency
     over the window (eta = Re[A e^{-i w t}]). k is linear theory's unless given; with fit_k (three or more gauges)
     it is the one, within 30 % of theory's and on theory's side of the gauges' aliases (alias_free_range), that
-    leaves the least residual, so that a simulated wave of another length is still separated. Two gauges give the exact two-gauge solution of Goda & Suzuki (1976); more give the
-    least-squares one of Mansard & Funke (1980)."""
+    leaves the least residual, so that a simulated wave of another length is still separated. Two gauges give the
+    exact two-gauge solution of Goda & Suzuki (1976); more give the least-squares one of Mansard & Funke (1980)."""
     sel = (t >= window[0]) & (t <= window[1])
     xs = np.asarray(xs, dtype=float)
     A = np.array([harmonic(t[sel], np.asarray(e)[sel], wave.omega) for e in etas])
