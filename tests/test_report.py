@@ -71,17 +71,23 @@ def test_two_gauge_reflection():
     assert reflection(t, eta(x1), eta(x2), x1, x2, WAVE, (2.0, 19.0)) == pytest.approx(kr, rel=1e-6)
 
 
+def gauge_row(t, k, omega, amplitude, reflection, noise, seed):
+    """Seven gauges 0.25 m apart from 1 m: an incident wave of the amplitude, a reflected one of `reflection` times
+    it (both of wavenumber k), and Gaussian noise of that standard deviation."""
+    rng = np.random.default_rng(seed)
+    xs = 1.0 + 0.25 * np.arange(7)
+    return xs, [amplitude * np.cos(k * x - omega * t + 0.4) + reflection * amplitude * np.cos(-k * x - omega * t + 1.9)
+                + noise * rng.standard_normal(t.size) for x in xs]
+
+
 def test_many_gauges_separate_incident_and_reflected_waves_of_another_length():
     """Seven gauges 0.25 m apart under an incident wave of 14 mm amplitude and a reflected one of 0.23 of it, both
     with a wavenumber 12 % under theory's and 1 mm of noise: with the wavenumber fitted the fit returns the heights
     within 1 % and the reflection within 0.01; with theory's wavenumber the incident height is 6 % low and the
     residual large (the test of the fit's use)."""
-    rng = np.random.default_rng(3)
     t = np.arange(0, 20, 2e-3)
-    k, w = 0.88 * WAVE.k, WAVE.omega
-    xs = 1.0 + 0.25 * np.arange(7)
-    etas = [0.014 * np.cos(k * x - w * t + 0.4) + 0.23 * 0.014 * np.cos(-k * x - w * t + 1.9)
-            + 0.001 * rng.standard_normal(t.size) for x in xs]
+    k = 0.88 * WAVE.k
+    xs, etas = gauge_row(t, k, WAVE.omega, 0.014, 0.23, 0.001, seed=3)
     fit = separate(t, etas, xs, WAVE, (2.0, 19.0), fit_k=True)
     assert fit.k == pytest.approx(k, rel=2e-3)
     assert fit.incident_height == pytest.approx(0.028, rel=0.01)
@@ -98,12 +104,9 @@ def test_the_wavenumber_fit_does_not_take_the_gauges_alias():
     - k', 1.28 x theory's k, inside the fit's +-30 %: the fit must stay on k's side of pi / 0.25, or it swaps the
     incident and the reflected wave (the paper tank's 0.6 s member read -98.9 %)."""
     wave = PistonWave(height=0.0163, period=0.6, depth=0.9, ramp_periods=2.0)
-    rng = np.random.default_rng(5)
     t = np.arange(0, 10, 2e-3)
-    k, w = 0.964 * wave.k, wave.omega  # a wave 3.6 % long, as measured: its alias lies next to the search's grid
-    xs = 1.0 + 0.25 * np.arange(7)
-    etas = [0.0075 * np.cos(k * x - w * t + 0.4) + 0.1 * 0.0075 * np.cos(-k * x - w * t + 1.9)
-            + 0.0005 * rng.standard_normal(t.size) for x in xs]
+    k = 0.964 * wave.k  # a wave 3.6 % long, as measured: its alias lies next to the search's grid
+    xs, etas = gauge_row(t, k, wave.omega, 0.0075, 0.1, 0.0005, seed=5)
     fit = separate(t, etas, xs, wave, (2.0, 9.5), fit_k=True)
     assert fit.k == pytest.approx(k, rel=3e-3)
     assert fit.incident_height == pytest.approx(0.015, rel=0.01)
