@@ -2,9 +2,9 @@
 
     python bench/rebuild_sweep.py SWEEP.toml OUT --table sweep.csv --results DIR [--set KEY=VALUE ...]
 
-The manifest is made from the sweep file and the --set options the device was given (the members' folders and
-overrides come out the same); the table is the device's sweep.csv; DIR holds the members' trimmed results as
-NNN.h5 (bench/trim_results.py, named by the member's index), each copied to members/<folder>/results.h5.
+The manifest is the one `mps-warp sweep SWEEP.toml --set ...` writes (the sweep file's [run] options; the members'
+folders and overrides come out the same); the table is the device's sweep.csv; DIR holds the members' trimmed results
+as NNN.h5 (bench/trim_results.py, named by the member's index), each copied to members/<folder>/results.h5.
 """
 
 import argparse
@@ -27,7 +27,7 @@ def main() -> int:
     sweep = load_sweep(args.sweep, args.set)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    start_folder(sweep, out, {"device": "cuda", "rebuilt_from": str(args.table)})
+    start_folder(sweep, out)  # the manifest `mps-warp sweep SWEEP.toml --set ...` writes
     shutil.copy(args.table, out / TABLE)
     found = 0
     for m in sweep.members:

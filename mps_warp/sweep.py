@@ -265,8 +265,11 @@ def run_sweep(sweep: Sweep, out: str | Path | None = None, device: str | None = 
     return _run(sweep, folder, options, {}, progress, log, only)
 
 
-def start_folder(sweep: Sweep, folder: Path, options: dict) -> None:
-    """Write the sweep's manifest (every member, its overrides and folder), its text and the members' folder."""
+def start_folder(sweep: Sweep, folder: Path, options: dict | None = None) -> None:
+    """Write the sweep's manifest (every member, its overrides and folder, the run's options: by default the sweep
+    file's own [run]), its text and the members' folder."""
+    if options is None:
+        options = _options(sweep, None, None, None, None, None)
     manifest = {"name": sweep.name, "path": sweep.path, "text": sweep.text, "options": options,
                 "created": time.strftime("%Y-%m-%dT%H:%M:%S"),
                 "members": [{"index": m.index, "values": m.values, "folder": m.folder, "overrides": m.overrides,
