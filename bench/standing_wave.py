@@ -72,23 +72,25 @@ vtk = false
 """
 
 
-def theory(length: float) -> tuple[float, float]:
+def theory(length: float, depth_ratio: float = 0.5) -> tuple[float, float]:
     k = 2 * math.pi / length
-    return k, math.sqrt(G * k * math.tanh(k * 0.5 * length))
+    return k, math.sqrt(G * k * math.tanh(k * depth_ratio * length))
 
 
 def make_solver(length: float, spacing: float, periods: float, device: str, overrides: list[str], waves: int = 1,
-                settle: float = 0.0):
-    """The closed tank, `waves` wavelengths long, with the mode's velocity at its peak (after `settle` seconds at
-    rest, added to the settled particles' velocities at their positions): (solver, end time, k, omega, amplitude)."""
-    k, omega = theory(length)
-    depth, amplitude = 0.5 * length, 0.0145 * length
+                settle: float = 0.0, depth_ratio: float = 0.5, stream=None):
+    """The closed tank, `waves` wavelengths long and water depth_ratio L deep, with the mode's velocity at its peak
+    (after `settle` seconds at rest, added to the settled particles' velocities at their positions): (solver, end
+    time, k, omega, amplitude). `stream`: the solver's own CUDA stream (several tanks on one GPU)."""
+    k, omega = theory(length, depth_ratio)
+    depth, amplitude = depth_ratio * length, 0.0145 * length
     end = settle + periods * 2 * math.pi / omega
     dt = 0.02 * math.sqrt(spacing / G)  # dt sqrt(g / l0) = 0.02, as the paper's cases
-    text = CASE.format(spacing=spacing, end=end, dt=dt, length=waves * length, depth=depth, height=0.8 * length,
+    text = CASE.format(spacing=spacing, end=end, dt=dt, length=waves * length, depth=depth,
+                       height=spacing * math.ceil((depth + 0.3 * length) / spacing - 1e-6),
                        left=0.1 * length, right=(waves - 0.1) * length)
     case = parse_case(text, overrides, name="standing_wave")
-    s = Solver(case, device)
+    s = Solver(case, device, stream=stream)
     while s.time < settle - 1e-9:
         s.step()
     fluid = s.state.kind.numpy() == FLUID  # after the settling: the memory order changes (particles.reorder_every)
