@@ -34,6 +34,8 @@
 #   bash bench/gpu_session.sh capped  # the paper-scale wave tank to 10 s with mps.gradient = capped
 #   bash bench/gpu_session.sh profile # where a PPE solve's time goes on the paper tank (bench/profile_solve.py)
 #   bash bench/gpu_session.sh standing # the standing wave's period against linear theory at l0 = 0.01 / 0.005 / 0.0025 m
+#   bash bench/gpu_session.sh scan    # closed-tank standing waves, one change each (bench/standing_scan.py; SCAN_VARIANTS file,
+#                                     # SCAN_ONLY=name,name, SCAN_LIMIT seconds); the series in $OUT/standing_scan.tgz
 #   bash bench/gpu_session.sh latency # one dependent launch in a CUDA graph (bench/bench_latency.py)
 #   bash bench/gpu_session.sh rollstep # the paper rolling box for 30 steps (bench_step.py --case)
 #   bash bench/gpu_session.sh runloop  # the paper rolling box's first second through the run loop, host pieces timed
@@ -158,6 +160,10 @@ for what in "$@"; do
                 timeout 200 python3 bench/standing_wave.py --device cuda --spacing $l0 ${STANDING_SET:-} 2>&1 | grep '^|' \
                   | tee -a "$OUT/standing.txt"
               done ;;
+    scan) timeout ${SCAN_LIMIT:-540} python3 bench/standing_scan.py --variants ${SCAN_VARIANTS:-bench/standing_variants.txt} \
+            --device cuda --group ${SCAN_GROUP:-4} --periods ${SCAN_PERIODS:-6} --only "${SCAN_ONLY:-}" --save /tmp/scan 2>&1 \
+            | grep -v Warning | tee -a "$OUT/standing_scan.txt"
+          tar -czf "$OUT/standing_scan.tgz" -C /tmp scan ;;
     study_case) for l0dt in ${STUDY_SPACINGS:-0.02:0.0009:100 0.01:0.00064:130 0.004:0.0004:300}; do  # l0:dt:limit [s]
              l0=${l0dt%%:*}; rest=${l0dt#*:}; dt=${rest%%:*}; lim=${rest#*:}  # the paper tank as shipped, 8 s, alone
              run_case "wave_case_l0$l0" cases/wave_tank.toml $lim "--set particles.spacing=$l0 --set time.dt=$dt --set time.end=8"
