@@ -5,7 +5,8 @@ windows (each gauge's steady window, cut at a common end), as a Markdown table.
         tol1e-8=/tmp/probes/000.h5 ...
 
 A source is a results.h5 (its gauges) or NPZ:PREFIX (arrays PREFIX_time and PREFIX_<gauge name>). The wave and the
-windows are those of the case (--case, default cases/wave_tank.toml): only its wave and beach matter.
+windows are those of the case (--case, default cases/wave_tank.toml, with --set KEY=VALUE): only its wave and beach
+matter.
 """
 
 import argparse
@@ -34,8 +35,10 @@ def main() -> int:
     ap.add_argument("runs", nargs="+", metavar="LABEL=SOURCE")
     ap.add_argument("--end", type=float, required=True, help="the windows' common end [s]")
     ap.add_argument("--case", default="cases/wave_tank.toml")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="the case's keys for the wave, e.g. wavemaker.period=0.6 wavemaker.height=0.0163")
     args = ap.parse_args()
-    case = load_case(args.case)
+    case = load_case(args.case, args.set)
     wave = regular_wave(case)
     xs = {g.name: g.x for g in case.gauge}
     names = sorted(xs, key=xs.get)

@@ -7,14 +7,17 @@ gauge of the case moved into the column (0.06-0.14 m), with the density term mea
   lattice's row there (ppe.density_surface_row);
 - "wendland": the Wendland measure at 2.1 l0, without the row's comparison;
 - "eq6": eq. (6)'s number density (ppe.density_weight = "mps", the paper's and the coarse cases').
+The two comparison schemes keep the shift as the coarse cases have it (a speed floor of 0.1 m/s, the tangential shift
+below 0.97 n0), as they were measured: without the floor still water is hardly shifted, and eq. (6)'s n then spreads
+the 90-row column by 0.03 % instead of 0.3 % in 1 s (the disorder its weight reads as compression is the floor's).
 At l0 = 0.02 m (45 spacings deep, 450 fluid particles, 2 s in 1,429 steps of 1.4 ms) the gauge reads where the
 water's top row is (its mean over the run within 0.05 l0 of the top row's mean height + l0 / 2), and issue 24's goal
-is still water read 0 within 0.1 l0: at every step with 2.1 l0; over the second second's means with the shipped
-measure (its readings scatter by up to 0.13 l0 at a step); eq. (6)'s n reads -0.18 l0, a strict xfail, so that a
-change that makes it hold is seen. At l0 = 0.01 m (90 spacings deep, 1 s in 1,111 steps of 0.9 ms) the Lagrangian
-rows' vertical strain, fitted over the whole column: the Wendland measures keep it under 0.1 %, eq. (6)'s n spreads
-the water out by about 0.3 % within the first second, as its weight reads the particles' disorder as compression
-(0.5 l0 of level at 225 rows, +1.8 mm at the paper tank's gauges before the paper tank shipped the measure)."""
+is still water read 0 within 0.1 l0 at every step (the shipped scheme: -0.00 to +0.07 l0); eq. (6)'s n reads -0.18
+l0, a strict xfail, so that a change that makes it hold is seen. At l0 = 0.01 m (90 spacings deep, 1 s in 1,111
+steps of 0.9 ms) the Lagrangian rows' vertical strain, fitted over the whole column: the Wendland measures keep it
+under 0.1 %, eq. (6)'s n spreads the water out by about 0.3 % within the first second, as its weight reads the
+particles' disorder as compression (0.5 l0 of level at 225 rows, +1.8 mm at the paper tank's gauges before the paper
+tank shipped the measure)."""
 
 import os
 
@@ -64,9 +67,11 @@ def run_column(case):
     return np.array(gauges), np.array(row), strain
 
 
+FLOOR = ["shifting.minimum_speed=0.1", "shifting.near_surface=0.97"]  # the coarse cases' shift
 SCHEMES = {"shipped": [],
-           "wendland": ["ppe.density_weight=wendland", "ppe.density_radius=2.1", "ppe.density_surface_row=false"],
-           "eq6": ["ppe.density_weight=mps", "ppe.density_surface_row=false"]}
+           "wendland": ["ppe.density_weight=wendland", "ppe.density_radius=2.1", "ppe.density_surface_row=false"]
+           + FLOOR,
+           "eq6": ["ppe.density_weight=mps", "ppe.density_surface_row=false"] + FLOOR}
 
 
 @pytest.fixture(scope="module", params=list(SCHEMES))
@@ -90,12 +95,9 @@ def test_still_water_reads_zero_at_the_gauges(column, request):
     late = gauges[len(gauges) // 2:].mean(axis=0)
     print(f"\n{scheme} at l0 = 0.02 m: readings {gauges.min():+.3f} to {gauges.max():+.3f} l0 over 2 s, means over "
           f"the second {late.min():+.3f} to {late.max():+.3f}")
-    if scheme == "shipped":  # Wendland at 3.1 l0, the row under the surface compared with the lattice's: its
-        # readings scatter by up to 0.13 l0 at a step, so the goal holds for the means (without the row's
-        # comparison, 3.1 l0 reads -0.10 l0 over the second)
-        assert np.abs(late).max() < GOAL
-    else:
-        assert np.abs(gauges).max() < GOAL
+    # at every step (the shipped scheme's readings scattered by up to 0.13 l0 at a step with the shift's speed
+    # floor, and only its means held; without the floor they stay within 0.07 l0)
+    assert np.abs(gauges).max() < GOAL
 
 
 @pytest.mark.parametrize("weight", list(SCHEMES))
