@@ -195,7 +195,9 @@ SECTIONS: dict[str, tuple[str, list[Key]]] = {
         _k("max_displacement", "float", 0.05, "Largest shift in one step.", "l0", low=0.0, high=0.25,
            low_open=True),
         _k("minimum_speed", "float", 0.0, "The shift uses max(|v|, this): above 0 the arrangement is kept regular "
-           "where the water is nearly at rest too (Xu et al. 2009 use one speed for every particle).", "m/s",
+           "where the water is nearly at rest too (Xu et al. 2009 use one speed for every particle), at a cost: at "
+           "l0 = 0.004 m, 0.1 m/s damps a standing wave by 0.015 1/s more than 0 (docs/wave_tank.md, 'Where the loss "
+           "comes from').", "m/s",
            low=0.0, high=100.0),
         _k("near_surface", "float", 0.97, "Below this number density (times n0) a particle's support is cut by the "
            "free surface and only the tangential part of its shift is applied (as at a surface particle).", "n0",
