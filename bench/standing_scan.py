@@ -3,8 +3,8 @@
     python bench/standing_scan.py --variants bench/standing_variants.txt [--device cuda] [--group 4]
                                   [--periods 6] [--every 10] [--only NAME,NAME] [--save DIR]
 
-Each line of the variants file is `name spacing depth_ratio settle [key=value ...]` (# starts a comment): the
-standing wave of bench/standing_wave.py (L = 1 m, k a = 0.091) at that spacing (dt = 0.02 sqrt(l0 / g) unless a
+Each line of the variants file is `name spacing depth_ratio settle [length=L] [key=value ...]` (# starts a
+comment): the standing wave of bench/standing_wave.py (L = 1 m unless given, k a = 0.091) at that spacing (dt = 0.02 sqrt(l0 / g) unless a
 time.dt is given), water depth_ratio L deep, `settle` seconds at rest before the mode is given, with the wave tank's
 shipped scheme (the [mps], [ppe], [collision] and [shifting] tables of cases/wave_tank.toml) and the line's keys on
 top. `--group` tanks are stepped together, each on its own CUDA stream (the ensemble's pipelined schedule), so that
@@ -61,8 +61,10 @@ def read_variants(path: str) -> list[dict]:
             if not line:
                 continue
             name, spacing, depth, settle, *keys = line
+            length = [float(k.split("=", 1)[1]) for k in keys if k.startswith("length=")]
             out.append({"name": name, "spacing": float(spacing), "depth": float(depth), "settle": float(settle),
-                        "keys": keys})
+                        "length": length[-1] if length else 1.0,
+                        "keys": [k for k in keys if not k.startswith("length=")]})
     return out
 
 
@@ -74,9 +76,9 @@ class Tank:
         keys = base + variant["keys"]
         stream = wp.Stream(device) if device.is_cuda else None
         self.solver, self.end, self.k, self.omega, self.amplitude = make_solver(
-            1.0, variant["spacing"], periods, str(device), keys, settle=variant["settle"],
+            variant["length"], variant["spacing"], periods, str(device), keys, settle=variant["settle"],
             depth_ratio=variant["depth"], stream=stream)
-        self.depth = variant["depth"]
+        self.depth = variant["depth"] * variant["length"]
         self.every, self.samples, self.error, self.count = every, [], "", 0
         self.mass = 1000.0 * variant["spacing"] ** 2
         self.started = time.perf_counter()
@@ -117,7 +119,7 @@ class Tank:
 
     def row(self) -> dict:
         t, modal, kinetic, mode_kinetic, potential = (np.array(c) for c in zip(*self.samples))
-        r = {"name": self.v["name"], "spacing": self.v["spacing"], "depth": self.v["depth"],
+        r = {"name": self.v["name"], "length": self.v["length"], "spacing": self.v["spacing"], "depth": self.v["depth"],
              "settle": self.v["settle"], "keys": " ".join(self.v["keys"]) or "as shipped",
              "particles": int(np.count_nonzero(self.solver.state.kind.numpy() == FLUID)), "wall": self.wall,
              "end": float(t[-1]), "error": self.error}
@@ -152,16 +154,16 @@ class Tank:
 
 
 def format_row(r: dict) -> str:
-    head = (f"| {r['name']} | {r['spacing']} | {r['depth']} | {r['settle']:g} | {r['keys']} | {r['particles']} | ")
+    head = (f"| {r['name']} | {r['length']:g} | {r['spacing']} | {r['depth']} | {r['settle']:g} | {r['keys']} | {r['particles']} | ")
     if not r.get("fit"):
         return head + f"no fit | {r['error'] or 'run too short'} | {r['wall']:.0f} s |"
     return head + (f"{100 * r['omega_error']:+.2f} % | {r['amplitude']:.3f} | {r['damping']:.4f} | "
                    f"{r['d_kinetic']:.4f} | {r['noise_end']:.4f} | {r['error'] or 'ok'} | {r['wall']:.0f} s |")
 
 
-HEADER = ("| name | l0 [m] | depth / L | settle [s] | keys | fluid particles | modal omega error | modal amplitude | "
+HEADER = ("| name | L [m] | l0 [m] | depth / L | settle [s] | keys | fluid particles | modal omega error | modal amplitude | "
           "modal damping d [1/s] | kinetic energy's damping d_K [1/s] | noise KE at the end / E0 | status | wall |\n"
-          "|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 
 
 def run_group(variants, base, periods, device, every, save) -> list[dict]:
