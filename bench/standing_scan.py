@@ -4,8 +4,8 @@
                                   [--periods 6] [--every 10] [--only NAME,NAME] [--save DIR]
 
 Each line of the variants file is `name spacing depth_ratio settle [length=L] [key=value ...]` (# starts a
-comment): the standing wave of bench/standing_wave.py (L = 1 m unless given, k a = 0.091) at that spacing (dt = 0.02 sqrt(l0 / g) unless a
-time.dt is given), water depth_ratio L deep, `settle` seconds at rest before the mode is given, with the wave tank's
+comment): the standing wave of bench/standing_wave.py (L = 1 m unless given, k a = 0.091) at that spacing (dt =
+0.02 sqrt(l0 / g) unless a time.dt is given), water depth_ratio L deep, `settle` seconds at rest before the mode is given, with the wave tank's
 shipped scheme (the [mps], [ppe], [collision] and [shifting] tables of cases/wave_tank.toml) and the line's keys on
 top. `--group` tanks are stepped together, each on its own CUDA stream (the ensemble's pipelined schedule), so that
 small tanks share a GPU.
@@ -110,6 +110,7 @@ class Tank:
             self.solver.end_step()
         except SimulationError as e:
             self.error = f"failed at t = {self.solver.time:.3f} s: {str(e).splitlines()[0][:120]}"
+            self.wall = time.perf_counter() - self.started
             return
         self.count += 1
         if self.count % self.every == 0 or self.done:
@@ -119,8 +120,8 @@ class Tank:
 
     def row(self) -> dict:
         t, modal, kinetic, mode_kinetic, potential = (np.array(c) for c in zip(*self.samples))
-        r = {"name": self.v["name"], "length": self.v["length"], "spacing": self.v["spacing"], "depth": self.v["depth"],
-             "settle": self.v["settle"], "keys": " ".join(self.v["keys"]) or "as shipped",
+        r = {"name": self.v["name"], "length": self.v["length"], "spacing": self.v["spacing"],
+             "depth": self.v["depth"], "settle": self.v["settle"], "keys": " ".join(self.v["keys"]) or "as shipped",
              "particles": int(np.count_nonzero(self.solver.state.kind.numpy() == FLUID)), "wall": self.wall,
              "end": float(t[-1]), "error": self.error}
         period = 2 * math.pi / self.omega
@@ -154,7 +155,8 @@ class Tank:
 
 
 def format_row(r: dict) -> str:
-    head = (f"| {r['name']} | {r['length']:g} | {r['spacing']} | {r['depth']} | {r['settle']:g} | {r['keys']} | {r['particles']} | ")
+    head = (f"| {r['name']} | {r['length']:g} | {r['spacing']} | {r['depth']} | {r['settle']:g} | {r['keys']} | "
+            f"{r['particles']} | ")
     if not r.get("fit"):
         return head + f"no fit | {r['error'] or 'run too short'} | {r['wall']:.0f} s |"
     return head + (f"{100 * r['omega_error']:+.2f} % | {r['amplitude']:.3f} | {r['damping']:.4f} | "
