@@ -3,12 +3,12 @@
     python bench/standing_scan.py --variants bench/standing_variants.txt [--device cuda] [--group 4]
                                   [--periods 6] [--every 10] [--only NAME,NAME] [--save DIR]
 
-Each line of the variants file is `name spacing depth_ratio settle [length=L] [key=value ...]` (# starts a
-comment): the standing wave of bench/standing_wave.py (L = 1 m unless given, k a = 0.091) at that spacing (dt =
-0.02 sqrt(l0 / g) unless a time.dt is given), water depth_ratio L deep, `settle` seconds at rest before the mode is given, with the wave tank's
-shipped scheme (the [mps], [ppe], [collision] and [shifting] tables of cases/wave_tank.toml) and the line's keys on
-top. `--group` tanks are stepped together, each on its own CUDA stream (the ensemble's pipelined schedule), so that
-small tanks share a GPU.
+Each line of the variants file is `name spacing depth_ratio settle [length=L] [key=value ...]` (# starts a comment):
+the standing wave of bench/standing_wave.py (L = 1 m unless given, k a = 0.091) at that spacing (dt = 0.02 sqrt(l0 /
+g) unless a time.dt is given), water depth_ratio L deep, `settle` seconds at rest before the mode is given, with the
+wave tank's shipped scheme (the [mps], [ppe], [collision] and [shifting] tables of cases/wave_tank.toml) and the
+line's keys on top. `--group` tanks are stepped together, each on its own CUDA stream (the ensemble's pipelined
+schedule), so that small tanks share a GPU.
 
 Every `--every` steps the fluid's velocity is projected on the mode (as in standing_wave.py) and the fluid's kinetic
 energy is summed; the row gives the modal fit (omega error, amplitude / (a omega), damping d [1/s]: the mode's
@@ -163,8 +163,8 @@ def format_row(r: dict) -> str:
                    f"{r['d_kinetic']:.4f} | {r['noise_end']:.4f} | {r['error'] or 'ok'} | {r['wall']:.0f} s |")
 
 
-HEADER = ("| name | L [m] | l0 [m] | depth / L | settle [s] | keys | fluid particles | modal omega error | modal amplitude | "
-          "modal damping d [1/s] | kinetic energy's damping d_K [1/s] | noise KE at the end / E0 | status | wall |\n"
+HEADER = ("| name | L [m] | l0 [m] | depth / L | settle [s] | keys | fluid particles | modal omega error | "
+          "modal amplitude | modal damping d [1/s] | kinetic energy's damping d_K [1/s] | noise KE at the end / E0 | status | wall |\n"
           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 
 
