@@ -164,7 +164,8 @@ def format_row(r: dict) -> str:
 
 
 HEADER = ("| name | L [m] | l0 [m] | depth / L | settle [s] | keys | fluid particles | modal omega error | "
-          "modal amplitude | modal damping d [1/s] | kinetic energy's damping d_K [1/s] | noise KE at the end / E0 | status | wall |\n"
+          "modal amplitude | modal damping d [1/s] | kinetic energy's damping d_K [1/s] | noise KE at the end / E0 | "
+          "status | wall |\n"
           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 
 
