@@ -201,8 +201,8 @@ SECTIONS: dict[str, tuple[str, list[Key]]] = {
            low=0.0, high=100.0),
         _k("near_surface", "float", 0.97, "Below this number density (times n0) a particle's support is cut by the "
            "free surface and only the tangential part of its shift is applied (as at a surface particle); 1.0: "
-           "wherever n < n0, which halves a standing wave's loss at l0 = 0.004 m (the paper tank's setting, docs/wave_tank.md).",
-           "n0",
+           "wherever n < n0, which halves a standing wave's loss at l0 = 0.004 m (the paper tank's setting, "
+           "docs/wave_tank.md).", "n0",
            low=0.0, high=1.0),
     ]),
     "walls": ("Wall model: layers of wall particles in the PPE, dummy layers behind them.", [
