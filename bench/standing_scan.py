@@ -36,7 +36,7 @@ from mps_warp.errors import SimulationError
 from mps_warp.scene.particles import FLUID
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from standing_wave import G, make_solver  # noqa: E402
+from standing_wave import G, make_solver, mode_shape  # noqa: E402
 
 SHIPPED_TABLES = ("mps", "ppe", "collision", "shifting")
 
@@ -93,13 +93,11 @@ class Tank:
         s = self.solver
         fluid = s.state.kind.numpy() == FLUID
         x, v = s.state.x.numpy()[fluid].astype(float), s.state.v.numpy()[fluid].astype(float)
-        X, Y = x[:, 0], x[:, 1]
-        phi_x = -np.cosh(self.k * Y) / math.sinh(self.k * self.depth) * np.sin(self.k * X)
-        phi_y = np.sinh(self.k * Y) / math.sinh(self.k * self.depth) * np.cos(self.k * X)
+        phi_x, phi_y = mode_shape(x, self.k, self.depth)
         norm = np.sum(phi_x**2 + phi_y**2)
         modal = float(np.sum(v[:, 0] * phi_x + v[:, 1] * phi_y) / norm)
         kinetic = 0.5 * self.mass * float(np.sum(v**2))
-        potential = self.mass * G * float(np.sum(Y))
+        potential = self.mass * G * float(np.sum(x[:, 1]))
         self.samples.append((s.time - self.v["settle"], modal, kinetic, 0.5 * self.mass * modal**2 * norm, potential))
 
     def begin(self) -> None:

@@ -95,9 +95,9 @@ def make_solver(length: float, spacing: float, periods: float, device: str, over
         s.step()
     fluid = s.state.kind.numpy() == FLUID  # after the settling: the memory order changes (particles.reorder_every)
     x, v = s.state.x.numpy(), s.state.v.numpy()
-    X, Y = x[fluid, 0], x[fluid, 1]
-    v[fluid, 0] += -amplitude * omega * np.cosh(k * Y) / math.sinh(k * depth) * np.sin(k * X)
-    v[fluid, 1] += amplitude * omega * np.sinh(k * Y) / math.sinh(k * depth) * np.cos(k * X)
+    phi_x, phi_y = mode_shape(x[fluid], k, depth)
+    v[fluid, 0] += amplitude * omega * phi_x
+    v[fluid, 1] += amplitude * omega * phi_y
     s.state.v.assign(v)
     return s, end, k, omega, amplitude
 
@@ -133,12 +133,18 @@ def run(length: float, spacing: float, periods: float, device: str, overrides: l
             "modal_amplitude": math.hypot(ma, mb) / (amplitude * omega), "modal_damping": md}
 
 
-def modal_amplitude(x: np.ndarray, v: np.ndarray, k: float, depth: float) -> float:
-    """sum v . phi / sum phi . phi over the fluid, phi the mode's velocity shape at the particles (y from the
-    bottom): a omega cos(omega t) for the linear standing wave."""
+def mode_shape(x: np.ndarray, k: float, depth: float) -> tuple[np.ndarray, np.ndarray]:
+    """The mode's velocity shape phi at the particles x (y from the bottom): (-cosh(k y) sin(k x), sinh(k y)
+    cos(k x)) / sinh(k h); the mode's velocity is a omega cos(omega t) phi."""
     X, Y = x[:, 0], x[:, 1]
-    phi_x = -np.cosh(k * Y) / math.sinh(k * depth) * np.sin(k * X)
-    phi_y = np.sinh(k * Y) / math.sinh(k * depth) * np.cos(k * X)
+    return (-np.cosh(k * Y) / math.sinh(k * depth) * np.sin(k * X),
+            np.sinh(k * Y) / math.sinh(k * depth) * np.cos(k * X))
+
+
+def modal_amplitude(x: np.ndarray, v: np.ndarray, k: float, depth: float) -> float:
+    """sum v . phi / sum phi . phi over the fluid (`mode_shape`): a omega cos(omega t) for the linear standing
+    wave."""
+    phi_x, phi_y = mode_shape(x, k, depth)
     return float(np.sum(v[:, 0] * phi_x + v[:, 1] * phi_y) / np.sum(phi_x**2 + phi_y**2))
 
 
