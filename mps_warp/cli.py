@@ -33,7 +33,8 @@ def _parser() -> argparse.ArgumentParser:
     check = sub.add_parser("check", help="validate a case and print its particle counts and time-step limits")
     check.add_argument("case")
     check.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
-    rep = sub.add_parser("report", help="wave gauges of a finished run against linear theory (PNG and figures)")
+    rep = sub.add_parser("report", help="wave gauges of a finished run against linear theory, or still water's "
+                                          "against zero (PNG and figures)")
     rep.add_argument("run", help="output folder of a run (holds results.h5)")
     rep.add_argument("--png", default=None, help="plot file (default RUN/gauges.png)")
     cmp = sub.add_parser("compare", help="compare two runs of a case: gauge and body histories within bounds "

@@ -143,3 +143,42 @@ def test_wavenumber_from_the_gauges_phases():
             reports.append(analyse_gauge(t, eta, x, WAVE, (5.0, 11.0)))
         assert fitted_wavenumber(reports, WAVE) == pytest.approx(factor * WAVE.k, rel=1e-3)
     assert fitted_wavenumber(reports[:2], WAVE) is None
+
+
+def test_still_water_levels_are_judged_by_their_window_means():
+    """Each gauge's mean, and the lowest and highest of its 1 s means, exactly for piecewise-constant levels; a
+    fast oscillation averages out of the windows; a record shorter than a window is refused."""
+    from mps_warp.analysis.report import still_levels
+    from mps_warp.errors import CaseError
+
+    t = np.linspace(0, 3, 3001)
+    steps = np.where(t < 1, 0.0, np.where(t < 2, 2e-4, -1e-4))
+    gauges = {"far": (2.0, steps), "near": (1.0, 1e-3 * np.sin(2 * np.pi * 10 * t))}
+    near, far = still_levels(t, gauges)
+    assert (near.name, far.name) == ("near", "far")
+    assert far.mean == pytest.approx(1e-4 / 3, abs=1e-7)  # the mean of every sample
+    assert (far.low, far.high, far.worst) == (pytest.approx(-1e-4), pytest.approx(2e-4), pytest.approx(2e-4))
+    assert near.worst < 1e-9
+    with pytest.raises(CaseError, match="windows of 1 s"):
+        still_levels(t[t < 0.5], gauges)
+
+
+def test_report_of_still_water_reads_its_gauges_against_zero(tmp_path, monkeypatch):
+    """`mps-warp report` on a run with the paddle at rest: every gauge's level and the verdict against 0.1 l0 (the
+    short flume held still for 20 steps, judged over 5 ms windows), and a plot."""
+    import os
+
+    from support import CASES
+    from mps_warp.analysis import report as rep
+    from mps_warp.cli import main
+
+    out = tmp_path / "still"
+    assert main(["run", os.path.join(CASES, "wave_tank_short.toml"), "--out", str(out), "--no-progress",
+                 "--set", "time.end=0.02", "--set", "output.vtk=false", "--set", 'wavemaker.kind="none"']) == 0
+    monkeypatch.setattr(rep, "STILL_WINDOW", 0.005)
+    lines = []
+    assert rep.report(out, log=lines.append) == []
+    assert sum("window means" in line for line in lines) == 2  # the case's two gauges
+    verdict = [line for line in lines if line.strip().startswith("worst window mean")]
+    assert len(verdict) == 1 and verdict[0].endswith("within 0.1 l0"), lines
+    assert (out / "gauges.png").exists()

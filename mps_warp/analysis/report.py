@@ -6,6 +6,9 @@ The steady window at a gauge x opens when the fully ramped wave has arrived, t0 
 closes before the first reflection from the beach comes back, t1 = (2 x_toe - x) / c_g (or at the end of the
 run). In it: wave height (mean zero-up-crossing height), period (mean up-crossing period), phase error of the
 first harmonic's phase lag behind theory, and the RMS difference from theory divided by H/2.
+
+A run of still water (wavemaker.kind = "none") is reported against zero instead: each gauge's level, its means
+over consecutive windows of STILL_WINDOW seconds and their worst against STILL_TOLERANCE spacings.
 """
 
 from __future__ import annotations
@@ -22,6 +25,59 @@ from ..physics.wavemaker import regular_wave
 from ..physics.waves import piston_elevation
 from .body_report import body_report
 from .signals import harmonic, smooth, spectral_period, zero_upcrossings
+
+
+STILL_WINDOW = 1.0  # s: still water's level is judged by its means over windows this long
+STILL_TOLERANCE = 0.1  # l0: the worst such mean allowed at a gauge (issue 24's goal for still water)
+
+
+@dataclass
+class StillLevel:
+    """A gauge's level in still water [m] (eta, the still-water level's offset): its mean over the run, and the
+    lowest and highest of its means over consecutive STILL_WINDOW windows (the last window only if whole)."""
+    name: str
+    x: float
+    mean: float
+    low: float
+    high: float
+
+    @property
+    def worst(self) -> float:
+        return max(abs(self.low), abs(self.high))
+
+
+def still_levels(t, gauges, window: float | None = None) -> list[StillLevel]:
+    """Each gauge's StillLevel over windows of `window` seconds (default STILL_WINDOW), the gauges in order of x.
+    Needs a record of at least one window."""
+    window = STILL_WINDOW if window is None else window
+    t = np.asarray(t, dtype=float)
+    edges = np.arange(t[0], t[-1] + 1e-9 * window, window)
+    if edges.size < 2:
+        raise CaseError(f"still water is judged over windows of {window:g} s: the record holds "
+                        f"{t[-1] - t[0]:.3g} s")
+    out = []
+    for name, (x, eta) in sorted(gauges.items(), key=lambda item: item[1][0]):
+        eta = np.asarray(eta, dtype=float)
+        means = [eta[(t >= a) & (t < b)].mean() for a, b in zip(edges[:-1], edges[1:])]
+        out.append(StillLevel(name, x, float(eta.mean()), float(min(means)), float(max(means))))
+    return out
+
+
+def still_water_report(case, t, gauges, log=print) -> list[StillLevel]:
+    """Still water's level at every gauge against zero (in mm and spacings), and the verdict against
+    STILL_TOLERANCE l0 for the worst window mean."""
+    l0 = case.particles.spacing
+    levels = still_levels(t, gauges)
+    log(f"  still water ({t[-1] - t[0]:.3g} s): each gauge's level against 0, its means over "
+        f"{STILL_WINDOW:g} s windows (l0 = {1000 * l0:g} mm)")
+    for lv in levels:
+        log(f"  {lv.name} (x = {lv.x:g} m): mean {1000 * lv.mean:+.3f} mm ({lv.mean / l0:+.3f} l0), "
+            f"window means {1000 * lv.low:+.3f} to {1000 * lv.high:+.3f} mm ({lv.low / l0:+.3f} to "
+            f"{lv.high / l0:+.3f} l0)")
+    worst = max(levels, key=lambda lv: lv.worst)
+    verdict = "within" if worst.worst <= STILL_TOLERANCE * l0 else "OUTSIDE"
+    log(f"  worst window mean {worst.worst / l0:.3f} l0 at {worst.name}: {verdict} {STILL_TOLERANCE:g} l0")
+    return levels
 
 
 @dataclass
@@ -249,8 +305,17 @@ def report(folder: str | Path, png: str | Path | None = None, log=print) -> list
         log(f"{folder}: run {status}")
         body_report(folder, case, log)
         return []
+    if case.wavemaker.kind == "none":
+        log(f"{folder}: run {status}; the paddle at rest")
+        levels = still_water_report(case, t, gauges, log)
+        png = Path(png) if png else folder / "gauges.png"
+        _plot_still(png, t, gauges, levels, case.particles.spacing)
+        log(f"  plot: {png}")
+        body_report(folder, case, log)
+        return []
     if case.wavemaker.kind != "regular":
-        raise CaseError("mps-warp report compares against linear theory: it needs wavemaker.kind = 'regular'")
+        raise CaseError("mps-warp report compares against linear theory or, for still water, zero: it needs "
+                        "wavemaker.kind = 'regular' or 'none'")
     wave = regular_wave(case)
     log(f"{folder}: run {status}; wave H = {wave.height:g} m, T = {wave.period:.4g} s, L = {wave.length:.4g} m, "
         f"depth {wave.depth:g} m, stroke S = {1000 * wave.stroke:.2f} mm, c_g = {wave.group_velocity:.3f} m/s")
@@ -324,6 +389,26 @@ def _plot(png, t, gauges, linear, reports):
         if name in windows:
             ax.axvspan(*windows[name], color="0.9", zorder=0)
         ax.set_ylabel(f"{name} x = {x:g} m\neta [mm]")
+        ax.legend(loc="upper left", fontsize=8)
+    axes[-1, 0].set_xlabel("t [s]")
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+
+
+def _plot_still(png, t, gauges, levels, l0):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(len(levels), 1, figsize=(9, 2.0 * len(levels)), squeeze=False, sharex=True)
+    for ax, lv in zip(axes[:, 0], levels):
+        ax.plot(t, 1000 * np.asarray(gauges[lv.name][1]), lw=0.6, label="mps-warp")
+        ax.axhspan(-1000 * STILL_TOLERANCE * l0, 1000 * STILL_TOLERANCE * l0, color="0.9", zorder=0,
+                   label=f"+-{STILL_TOLERANCE:g} l0")
+        ax.axhline(1000 * lv.mean, color="k", ls="--", lw=0.8, label=f"mean {1000 * lv.mean:+.3f} mm")
+        ax.set_ylabel(f"{lv.name} x = {lv.x:g} m\neta [mm]")
         ax.legend(loc="upper left", fontsize=8)
     axes[-1, 0].set_xlabel("t [s]")
     fig.tight_layout()
