@@ -10,7 +10,8 @@
 #   bash bench/gpu_session.sh waves   # issue 24's waves at 0.6-1.4 s at the paper's resolution (cases/sweeps/wave_periods.toml);
 #                                     # the density candidate: WAVES_OUT=/tmp/waves_row WAVES_SET="--set ppe.density_weight=wendland
 #                                     # --set ppe.density_radius=3.1 --set ppe.density_surface_row=true"
-#   bash bench/gpu_session.sh probes  # a probe sweep's members (PROBES=bench/sweeps/tank_suspects.toml), trimmed, reported
+#   bash bench/gpu_session.sh probes  # a probe sweep's members (PROBES=bench/sweeps/tank_suspects.toml), trimmed, reported;
+#                                     # PROBES_RESTART=1 continues it (after a call's time limit, on the same machine)
 #   bash bench/gpu_session.sh density # the paper tank 10 s with the density term's Wendland measure (3.1 l0 with the row under the surface, 2.1, 3.1; issue 24;
 #                                     DENSITY_VARIANTS="row:3.1:true" for the first only)
 #   bash bench/gpu_session.sh wheels  # install the .whl folder's wheels (Dask: carry .whl, made with `pip download distributed
@@ -83,14 +84,16 @@ for what in "$@"; do
              python3 -m mps_warp report "$w" 2>&1 | grep -v Warning | tee -a "$OUT/$tag.txt"
              for f in sweep.csv wave_periods.csv wave_periods.png; do cp "$w/$f" "$OUT/${tag}_$f" 2>/dev/null; done ;;
     probes)  # PROBES (a sweep file, default bench/sweeps/tank_suspects.toml): its members' trimmed histories in one
-             # tarball, each member's report; PROBES_LIMIT seconds (540)
+             # tarball, each member's report (once the sweep is complete); PROBES_LIMIT seconds (540); PROBES_RESTART=1:
+             # continue the sweep this machine ran before (its checkpoints in /tmp, the same warm machine)
              f=${PROBES:-bench/sweeps/tank_suspects.toml}; tag=$(basename "$f" .toml); d=/tmp/$tag
-             timeout ${PROBES_LIMIT:-540} python3 -m mps_warp sweep "$f" --out "$d" --device cuda --no-progress 2>&1 \
-               | grep -v Warning | tail -20 | tee -a "$OUT/$tag.txt"
+             if [ -n "${PROBES_RESTART:-}" ]; then a="--restart $d"; else a="$f --out $d"; fi
+             timeout ${PROBES_LIMIT:-540} python3 -m mps_warp sweep $a --device cuda --no-progress 2>&1 \
+               | grep -v Warning | tail -20 | tee -a "$OUT/$tag.txt"; done_=${PIPESTATUS[0]}
              cp "$d/sweep.csv" "$OUT/${tag}_sweep.csv" 2>/dev/null; mkdir -p "/tmp/${tag}_trim"
              for m in "$d"/members/*; do [ -f "$m/results.h5" ] || continue
                python3 bench/trim_results.py "$m/results.h5" "/tmp/${tag}_trim/$(basename "$m" | cut -c1-3).h5" --keep-frames 0
-               python3 -m mps_warp report "$m" 2>&1 | grep -v Warning >> "$OUT/${tag}_report.txt"; done
+               [ "$done_" = 0 ] && python3 -m mps_warp report "$m" 2>&1 | grep -v Warning >> "$OUT/${tag}_report.txt"; done
              tar -czf "$OUT/${tag}_members.tgz" -C /tmp "${tag}_trim"; ls -l "$OUT/${tag}_members.tgz" ;;
     wheels)  python3 -m pip install -q --no-deps --no-index --target /tmp/site .whl/*.whl 2>&1 | tail -3 | tee -a "$OUT/wheels.txt" ;;
     dask)    timeout 300 python3 -m mps_warp sweep bench/dask_gpu_sweep.toml --device cuda --dask --out /tmp/dask_sweep \
