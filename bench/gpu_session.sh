@@ -88,6 +88,7 @@ for what in "$@"; do
              # continue the sweep this machine ran before (its checkpoints in /tmp, the same warm machine)
              f=${PROBES:-bench/sweeps/tank_suspects.toml}; tag=$(basename "$f" .toml); d=/tmp/$tag
              if [ -n "${PROBES_RESTART:-}" ]; then a="--restart $d"; else a="$f --out $d"; fi
+             a="$a ${PROBES_MEMBERS:+--members $PROBES_MEMBERS}"  # PROBES_MEMBERS=0,3: only those members now
              timeout ${PROBES_LIMIT:-540} python3 -m mps_warp sweep $a --device cuda --no-progress 2>&1 \
                | grep -v Warning | tail -20 | tee -a "$OUT/$tag.txt"; done_=${PIPESTATUS[0]}
              cp "$d/sweep.csv" "$OUT/${tag}_sweep.csv" 2>/dev/null; mkdir -p "/tmp/${tag}_trim"
