@@ -33,13 +33,17 @@ STILL_TOLERANCE = 0.1  # l0: the worst such mean allowed at a gauge (issue 24's 
 
 @dataclass
 class StillLevel:
-    """A gauge's level in still water [m] (eta, the still-water level's offset): its mean over the run, and the
-    lowest and highest of its means over consecutive STILL_WINDOW windows (the last window only if whole)."""
+    """A gauge's level in still water [m] (eta, the still-water level's offset): its mean over the run, its means
+    over consecutive windows (the last only if whole; `starts` their start times [s], `window` their length [s]),
+    and the lowest and highest of those."""
     name: str
     x: float
     mean: float
     low: float
     high: float
+    starts: tuple[float, ...] = ()
+    means: tuple[float, ...] = ()
+    window: float = STILL_WINDOW
 
     @property
     def worst(self) -> float:
@@ -51,15 +55,16 @@ def still_levels(t, gauges, window: float | None = None) -> list[StillLevel]:
     Needs a record of at least one window."""
     window = STILL_WINDOW if window is None else window
     t = np.asarray(t, dtype=float)
-    edges = np.arange(t[0], t[-1] + 1e-9 * window, window)
+    sample = float(np.median(np.diff(t))) if t.size > 1 else 0.0  # a window short of its end by a sample is whole
+    edges = np.arange(t[0], t[-1] + 1.5 * sample + 1e-9 * window, window)
     if edges.size < 2:
         raise CaseError(f"still water is judged over windows of {window:g} s: the record holds "
                         f"{t[-1] - t[0]:.3g} s")
     out = []
     for name, (x, eta) in sorted(gauges.items(), key=lambda item: item[1][0]):
         eta = np.asarray(eta, dtype=float)
-        means = [eta[(t >= a) & (t < b)].mean() for a, b in zip(edges[:-1], edges[1:])]
-        out.append(StillLevel(name, x, float(eta.mean()), float(min(means)), float(max(means))))
+        means = tuple(float(eta[(t >= a) & (t < b)].mean()) for a, b in zip(edges[:-1], edges[1:]))
+        out.append(StillLevel(name, x, float(eta.mean()), min(means), max(means), tuple(edges[:-1]), means, window))
     return out
 
 
@@ -374,20 +379,18 @@ def complete_linear(wave, xs, t) -> np.ndarray:
                             wave.depth, wave.g, omega_max=12 * wave.omega)
 
 
-def _plot(png, t, gauges, linear, reports):
+def _gauge_figure(png, t, gauges, draw, row_height: float = 2.6):
+    """One panel per gauge in order of x, its record in mm and whatever draw(ax, name) adds, saved to png."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    windows = {r.name: r.window for r in reports}  # every gauge is drawn; its steady window shaded where it has one
     order = sorted(gauges.items(), key=lambda item: item[1][0])
-    fig, axes = plt.subplots(len(order), 1, figsize=(9, 2.6 * len(order)), squeeze=False)
+    fig, axes = plt.subplots(len(order), 1, figsize=(9, row_height * len(order)), squeeze=False)
     for ax, (name, (x, eta)) in zip(axes[:, 0], order):
-        ax.plot(t, 1000 * eta, lw=0.8, label="mps-warp")
-        ax.plot(t, 1000 * linear[name], "k--", lw=0.8, label="linear theory (the paddle's motion, near field included)")
-        if name in windows:
-            ax.axvspan(*windows[name], color="0.9", zorder=0)
+        ax.plot(t, 1000 * np.asarray(eta), lw=0.8, label="mps-warp")
+        draw(ax, name)
         ax.set_ylabel(f"{name} x = {x:g} m\neta [mm]")
         ax.legend(loc="upper left", fontsize=8)
     axes[-1, 0].set_xlabel("t [s]")
@@ -396,21 +399,26 @@ def _plot(png, t, gauges, linear, reports):
     plt.close(fig)
 
 
+def _plot(png, t, gauges, linear, reports):
+    windows = {r.name: r.window for r in reports}  # every gauge is drawn; its steady window shaded where it has one
+
+    def draw(ax, name):
+        ax.plot(t, 1000 * linear[name], "k--", lw=0.8, label="linear theory (the paddle's motion, near field included)")
+        if name in windows:
+            ax.axvspan(*windows[name], color="0.9", zorder=0)
+
+    _gauge_figure(png, t, gauges, draw)
+
+
 def _plot_still(png, t, gauges, levels, l0):
-    import matplotlib
+    by_name = {lv.name: lv for lv in levels}
+    band = 1000 * STILL_TOLERANCE * l0
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(len(levels), 1, figsize=(9, 2.0 * len(levels)), squeeze=False, sharex=True)
-    for ax, lv in zip(axes[:, 0], levels):
-        ax.plot(t, 1000 * np.asarray(gauges[lv.name][1]), lw=0.6, label="mps-warp")
-        ax.axhspan(-1000 * STILL_TOLERANCE * l0, 1000 * STILL_TOLERANCE * l0, color="0.9", zorder=0,
-                   label=f"+-{STILL_TOLERANCE:g} l0")
+    def draw(ax, name):
+        lv = by_name[name]
+        ax.axhspan(-band, band, color="0.9", zorder=0, label=f"+-{STILL_TOLERANCE:g} l0, the window means' bound")
+        ax.stairs(1000 * np.array(lv.means), np.append(lv.starts, lv.starts[-1] + lv.window), color="k", lw=1.2,
+                  label=f"{lv.window:g} s means")
         ax.axhline(1000 * lv.mean, color="k", ls="--", lw=0.8, label=f"mean {1000 * lv.mean:+.3f} mm")
-        ax.set_ylabel(f"{lv.name} x = {lv.x:g} m\neta [mm]")
-        ax.legend(loc="upper left", fontsize=8)
-    axes[-1, 0].set_xlabel("t [s]")
-    fig.tight_layout()
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
+
+    _gauge_figure(png, t, gauges, draw, row_height=2.0)
