@@ -163,6 +163,20 @@ def test_still_water_levels_are_judged_by_their_window_means():
         still_levels(t[t < 0.5], gauges)
 
 
+def test_still_water_verdict_is_against_a_tenth_of_the_spacing():
+    """The worst window mean, 0.2 mm here, is within 0.1 l0 at l0 = 4 mm and outside it at l0 = 1 mm."""
+    from types import SimpleNamespace
+
+    from mps_warp.analysis.report import still_water_report
+
+    t = np.linspace(0, 2, 2001)
+    gauges = {"g": (1.0, np.where(t < 1, 0.0, 2e-4))}
+    for spacing, verdict in [(0.004, "within 0.1 l0"), (0.001, "OUTSIDE 0.1 l0")]:
+        lines = []
+        still_water_report(SimpleNamespace(particles=SimpleNamespace(spacing=spacing)), t, gauges, lines.append)
+        assert lines[-1].endswith(f"at g: {verdict}"), lines
+
+
 def test_report_of_still_water_reads_its_gauges_against_zero(tmp_path, monkeypatch):
     """`mps-warp report` on a run with the paddle at rest: every gauge's level and the verdict against 0.1 l0 (the
     short flume held still for 20 steps, judged over 5 ms windows), and a plot."""
