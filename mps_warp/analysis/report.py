@@ -33,17 +33,22 @@ STILL_TOLERANCE = 0.1  # l0: the worst such mean allowed at a gauge (issue 24's 
 
 @dataclass
 class StillLevel:
-    """A gauge's level in still water [m] (eta, the still-water level's offset): its mean over the run, its means
-    over consecutive windows (the last only if whole; `starts` their start times [s], `window` their length [s]),
-    and the lowest and highest of those."""
+    """A gauge's level in still water [m] (eta, the still-water level's offset): its mean over the run and its means
+    over consecutive windows (the last only if whole; `starts` their start times [s], `window` their length [s])."""
     name: str
     x: float
     mean: float
-    low: float
-    high: float
-    starts: tuple[float, ...] = ()
-    means: tuple[float, ...] = ()
-    window: float = STILL_WINDOW
+    starts: tuple[float, ...]
+    means: tuple[float, ...]
+    window: float
+
+    @property
+    def low(self) -> float:
+        return min(self.means)
+
+    @property
+    def high(self) -> float:
+        return max(self.means)
 
     @property
     def worst(self) -> float:
@@ -64,7 +69,7 @@ def still_levels(t, gauges, window: float | None = None) -> list[StillLevel]:
     for name, (x, eta) in sorted(gauges.items(), key=lambda item: item[1][0]):
         eta = np.asarray(eta, dtype=float)
         means = tuple(float(eta[(t >= a) & (t < b)].mean()) for a, b in zip(edges[:-1], edges[1:]))
-        out.append(StillLevel(name, x, float(eta.mean()), min(means), max(means), tuple(edges[:-1]), means, window))
+        out.append(StillLevel(name, x, float(eta.mean()), tuple(edges[:-1]), means, window))
     return out
 
 
